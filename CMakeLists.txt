@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.20)
+project(mlt LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(OpenCL REQUIRED)
+find_package(embree 3 REQUIRED)
+find_package(OpenImageIO REQUIRED)
+# Debian 12's OpenImageIO config lists /usr/include/opencv4 even without OpenCV
+# installed; drop include paths that do not exist rather than pull in OpenCV.
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+set(_oiio_keep)
+foreach(_d ${_oiio_inc})
+  if(EXISTS "${_d}")
+    list(APPEND _oiio_keep "${_d}")
+  endif()
+endforeach()
+set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_keep}")
+find_package(TinyGLTF REQUIRED)
+find_package(GTest REQUIRED)
+find_package(Threads REQUIRED)
+
+# Kernel sources are embedded into the library at build time.
+file(GLOB_RECURSE MLT_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl ${CMAKE_SOURCE_DIR}/kernels/*.h)
+set(MLT_EMBEDDED ${CMAKE_BINARY_DIR}/generated/kernel_sources_embedded.cpp)
+add_custom_command(
+  OUTPUT ${MLT_EMBEDDED}
+  COMMAND ${CMAKE_COMMAND} -DKERNEL_DIR=${CMAKE_SOURCE_DIR}/kernels -DOUT=${MLT_EMBEDDED} -P ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${MLT_KERNEL_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernels")
+
+file(GLOB MLT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+list(REMOVE_ITEM MLT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/host/cli.cpp)
+add_library(mlt_lib STATIC ${MLT_LIB_SOURCES} ${MLT_EMBEDDED})
+target_include_directories(mlt_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
+target_compile_definitions(mlt_lib PUBLIC CL_TARGET_OPENCL_VERSION=120)
+target_link_libraries(mlt_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO TinyGLTF::TinyGLTF Threads::Threads)
+target_compile_options(mlt_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
+
+add_executable(mlt host/cli.cpp)
+target_link_libraries(mlt PRIVATE mlt_lib)
+target_compile_definitions(mlt PRIVATE MLT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell.gltf")
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,169 @@
+// cli.cpp: the mlt executable. Parses the command line into settings (the only
+// place that does), then calls the library.
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bvh.h"
+#include "device.h"
+#include "film.h"
+#include "render.h"
+#include "scene.h"
+#include "settings.h"
+
+#ifndef MLT_DEFAULT_SCENE
+#define MLT_DEFAULT_SCENE "scenes/cornell.gltf"
+#endif
+
+using namespace mlt;
+
+static const char* kUsage =
+    "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
+    "       mlt devices                        list OpenCL devices\n"
+    "\n"
+    "render options:\n"
+    "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
+    "  --integrator NAME     pt (path tracer) [pt]\n"
+    "  --spp N               samples per pixel [16 unless --time is given]\n"
+    "  --time S              stop after S seconds of rendering (the image so far is written)\n"
+    "  --max-depth D         maximum number of bounces [8]\n"
+    "  --rr-depth D          Russian roulette from bounce D on [3]\n"
+    "  --seed K              random seed [1]\n"
+    "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
+    "  --width W --height H  image size [512 wide, camera aspect]\n"
+    "  --camera NAME         glTF camera (or its node) to use [first one]\n"
+    "  --filter NAME         pixel filter: box or gaussian (radius 1.5 px) [box]\n"
+    "  --features generic    build the program with every feature instead of the scene's\n"
+    "  --stats FILE          write statistics as JSON\n"
+    "  --quiet               no progress bar\n"
+    "Ctrl-C stops the render and still writes the image so far.\n";
+
+[[noreturn]] static void usage_error(const std::string& msg) {
+    std::fprintf(stderr, "mlt: %s\n(run 'mlt --help' for usage)\n", msg.c_str());
+    std::exit(2);
+}
+
+static double parse_number(const std::string& opt, const char* v, double lo, double hi) {
+    char* end = nullptr;
+    double x = std::strtod(v, &end);
+    if (!*v || *end || !(x >= lo && x <= hi)) usage_error(opt + " '" + v + "': expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    return x;
+}
+
+static int cmd_devices() {
+    auto devs = list_devices();
+    for (size_t i = 0; i < devs.size(); ++i) {
+        const auto& d = devs[i];
+        std::printf("%zu: %s | %s | %s | driver %s | %u compute units | %llu MiB\n", i, d.name.c_str(),
+                    d.platform_name.c_str(), d.version.c_str(), d.driver.c_str(), d.compute_units,
+                    (unsigned long long)(d.global_mem >> 20));
+    }
+    return 0;
+}
+
+static RenderSettings parse_render(int argc, char** argv, int first) {
+    RenderSettings st;
+    for (int i = first; i < argc; ++i) {
+        std::string a = argv[i];
+        auto next = [&]() -> const char* {
+            if (i + 1 >= argc) usage_error(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "-o" || a == "--output") st.output = next();
+        else if (a == "--integrator") st.integrator = next();
+        else if (a == "--spp") st.spp = (int)parse_number(a, next(), 1, 1e8);
+        else if (a == "--time") st.time_limit = parse_number(a, next(), 1e-3, 1e7);
+        else if (a == "--max-depth") st.max_depth = (int)parse_number(a, next(), 0, 100000);
+        else if (a == "--rr-depth") st.rr_depth = (int)parse_number(a, next(), 0, 100000);
+        else if (a == "--seed") st.seed = (uint32_t)parse_number(a, next(), 0, 4294967295.0);
+        else if (a == "--device") st.devices = next();
+        else if (a == "--width") st.width = (int)parse_number(a, next(), 1, 16384);
+        else if (a == "--height") st.height = (int)parse_number(a, next(), 1, 16384);
+        else if (a == "--camera") st.camera = next();
+        else if (a == "--filter") st.filter = next();
+        else if (a == "--features") {
+            st.features = next();
+            if (st.features != "generic" && st.features != "scene") usage_error("--features expects generic or scene");
+        } else if (a == "--stats") st.stats_json = next();
+        else if (a == "--quiet") st.progress = false;
+        else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
+        else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
+        else if (st.scene.empty()) st.scene = a;
+        else usage_error("more than one scene given ('" + st.scene + "' and '" + a + "')");
+    }
+    if (st.scene.empty()) {
+        st.scene = MLT_DEFAULT_SCENE;
+        if (!std::ifstream(st.scene)) st.scene = "scenes/cornell.gltf";
+    }
+    return st;
+}
+
+static int cmd_render(const RenderSettings& st) {
+    make_filter(st.filter);  // validate before the long part
+    if (st.integrator != "pt") throw InputError("--integrator '" + st.integrator + "': expected pt");
+    LoadOptions lo;
+    lo.camera_name = st.camera;
+    lo.width = st.width;
+    lo.height = st.height;
+    Scene scene = load_gltf(st.scene, lo);
+    for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    FlatBvh bvh = build_bvh(scene);
+    auto infos = list_devices();
+    std::vector<std::unique_ptr<Device>> owned;
+    std::vector<Device*> devs;
+    for (int i : parse_device_list(st.devices, (int)infos.size())) {
+        owned.push_back(std::make_unique<Device>(infos[i]));
+        devs.push_back(owned.back().get());
+    }
+    std::fprintf(stderr, "%s: %zu triangles, %zu lights, %zu BVH nodes (depth %d, %.3f s), %dx%d on", st.scene.c_str(),
+                 scene.tris.size(), scene.lights.size(), bvh.nodes.size(), bvh.depth, bvh.build_seconds,
+                 scene.camera.width, scene.camera.height);
+    for (auto* d : devs) std::fprintf(stderr, " [%s]", d->info().name.c_str());
+    std::fprintf(stderr, "\n");
+    install_interrupt_handler();
+    Film film(scene.camera.width, scene.camera.height);
+    RenderContext ctx{scene, bvh, st, devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
+    RenderStats rs = render(ctx, film);
+    if (st.progress) std::fprintf(stderr, "\n");
+    bool have_image = rs.samples > 0;
+    if (have_image) {
+        write_image(st.output, film.width, film.height, film.image());
+        std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
+    }
+    std::printf("%s\n", rs.summary().c_str());
+    if (!st.stats_json.empty()) {
+        std::ofstream f(st.stats_json);
+        if (!f) throw InputError(st.stats_json + ": cannot write statistics");
+        f << rs.json();
+    }
+    if (!rs.error.empty()) {
+        std::fprintf(stderr, "mlt: error: %s\n", rs.error.c_str());
+        return 1;
+    }
+    if (!have_image) {
+        std::fprintf(stderr, "mlt: error: stopped before any sample was rendered; no image written\n");
+        return 1;
+    }
+    return 0;
+}
+
+int main(int argc, char** argv) {
+    try {
+        std::string cmd = argc > 1 ? argv[1] : "render";
+        if (cmd == "devices") return cmd_devices();
+        if (cmd == "-h" || cmd == "--help") { std::fputs(kUsage, stdout); return 0; }
+        if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
+        return cmd_render(parse_render(argc, argv, 1));
+    } catch (const InputError& e) {
+        std::fprintf(stderr, "mlt: error: %s\n", e.what());
+    } catch (const DeviceError& e) {
+        std::fprintf(stderr, "mlt: device error: %s\n", e.what());
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "mlt: error: %s\n", e.what());
+    }
+    return 1;
+}

@@ -1,0 +1,90 @@
+#include "film.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "error.h"
+
+namespace mlt {
+
+void Film::add(const std::vector<float>& pass) {
+    for (size_t i = 0; i < sum.size() && i < pass.size(); ++i) sum[i] += pass[i];
+}
+
+std::vector<float> Film::image() const {
+    std::vector<float> out(sum.size());
+    for (size_t i = 0; i < sum.size(); ++i) out[i] = (float)(sum[i] * scale);
+    return out;
+}
+
+double Film::mean_luminance() const {
+    double l = 0;
+    for (size_t i = 0; i + 2 < sum.size(); i += 3) l += 0.2126 * sum[i] + 0.7152 * sum[i + 1] + 0.0722 * sum[i + 2];
+    return sum.empty() ? 0.0 : l * scale / (sum.size() / 3);
+}
+
+static std::string lower_ext(const std::string& path) {
+    auto dot = path.rfind('.');
+    std::string e = dot == std::string::npos ? "" : path.substr(dot + 1);
+    std::transform(e.begin(), e.end(), e.begin(), ::tolower);
+    return e;
+}
+
+static float linear_to_srgb(float c) {
+    c = std::clamp(std::isfinite(c) ? c : 0.0f, 0.0f, 1.0f);
+    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+
+void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+    std::string ext = lower_ext(path);
+    bool hdr = ext == "exr" || ext == "hdr" || ext == "pfm";
+    bool ldr = ext == "png" || ext == "jpg" || ext == "jpeg" || ext == "tif" || ext == "tiff" || ext == "bmp";
+    if (!hdr && !ldr) throw InputError(path + ": unknown image format '." + ext + "' (use .exr, .png, .jpg, .hdr, .pfm)");
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) throw InputError(path + ": OpenImageIO cannot write this format: " + OIIO::geterror());
+    if (hdr) {
+        OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
+        if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());
+        if (!out->write_image(OIIO::TypeDesc::FLOAT, rgb.data())) throw InputError(path + ": write failed: " + out->geterror());
+    } else {
+        std::vector<unsigned char> px(rgb.size());
+        for (size_t i = 0; i < rgb.size(); ++i) px[i] = (unsigned char)std::lround(linear_to_srgb(rgb[i]) * 255.0f);
+        OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
+        spec.attribute("oiio:ColorSpace", "sRGB");
+        if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());
+        if (!out->write_image(OIIO::TypeDesc::UINT8, px.data())) throw InputError(path + ": write failed: " + out->geterror());
+    }
+    out->close();
+}
+
+std::vector<float> read_image(const std::string& path, int* width, int* height) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw InputError(path + ": cannot read image: " + OIIO::geterror());
+    const auto& spec = in->spec();
+    *width = spec.width;
+    *height = spec.height;
+    int nc = spec.nchannels;
+    std::vector<float> all((size_t)spec.width * spec.height * nc);
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw InputError(path + ": read failed: " + in->geterror());
+    std::vector<float> rgb((size_t)spec.width * spec.height * 3);
+    for (size_t i = 0; i < (size_t)spec.width * spec.height; ++i)
+        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = all[i * nc + std::min(c, nc - 1)];
+    return rgb;
+}
+
+FilterSpec make_filter(const std::string& name) {
+    FilterSpec f;
+    if (name == "box") return f;
+    if (name != "gaussian") throw InputError("--filter '" + name + "': expected box or gaussian");
+    f.radius = 1.5f;
+    f.alpha = 2.0f;
+    // 1-D integral of max(0, exp(-a x^2) - exp(-a r^2)) over [-r, r], squared for 2-D.
+    double a = f.alpha, r = f.radius;
+    double i1 = std::sqrt(M_PI / a) * std::erf(std::sqrt(a) * r) - 2.0 * r * std::exp(-a * r * r);
+    f.norm = (float)(1.0 / (i1 * i1));
+    return f;
+}
+
+}  // namespace mlt

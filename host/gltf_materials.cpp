@@ -1,0 +1,149 @@
+// gltf_materials.cpp: glTF metallic-roughness materials and their extensions,
+// and textures (RGBA8, sRGB for colour, linear for data).
+#include <cmath>
+#include <map>
+
+#include "error.h"
+#include "gltf_internal.h"
+#include "shared/bsdf.h"
+
+namespace mlt {
+
+namespace {
+
+float finite_or(double v, float fallback, const std::string& what, Scene& s) {
+    if (std::isfinite(v)) return (float)v;
+    s.warnings.push_back(what + " is not finite; using " + std::to_string(fallback));
+    return fallback;
+}
+
+struct TextureTable {
+    std::map<std::pair<int, bool>, int> index;  // (glTF texture, srgb) -> Texture slot
+};
+
+int add_texture(const tinygltf::Model& m, int tex, bool srgb, const std::string& where, Scene& s, TextureTable& tt) {
+    if (tex < 0) return -1;
+    if (tex >= (int)m.textures.size()) throw InputError(where + ": texture " + std::to_string(tex) + " does not exist");
+    auto key = std::make_pair(tex, srgb);
+    if (auto it = tt.index.find(key); it != tt.index.end()) return it->second;
+    int src = m.textures[tex].source;
+    if (src < 0 || src >= (int)m.images.size()) {
+        s.warnings.push_back(where + ": texture " + std::to_string(tex) + " has no image (maybe an unsupported extension); ignored");
+        return -1;
+    }
+    const auto& img = m.images[src];
+    if (img.width <= 0 || img.height <= 0 || img.image.empty()) {
+        s.warnings.push_back(where + ": image " + std::to_string(src) + " could not be decoded; ignored");
+        return -1;
+    }
+    if (img.bits != 8) s.warnings.push_back(where + ": image " + std::to_string(src) + " has " + std::to_string(img.bits) + "-bit channels; reduced to 8 bits");
+    Texture t{};
+    t.width = img.width;
+    t.height = img.height;
+    t.offset = (int)s.texels.size();
+    t.srgb = srgb ? 1 : 0;
+    size_t n = (size_t)img.width * img.height;
+    int comp = img.component, bytes = img.bits / 8;
+    if (comp < 1 || comp > 4 || bytes < 1 || img.image.size() < n * comp * bytes)
+        throw InputError(where + ": image " + std::to_string(src) + " has an inconsistent size");
+    s.texels.reserve(s.texels.size() + n);
+    for (size_t i = 0; i < n; ++i) {
+        uint32_t c[4] = {0, 0, 0, 255};
+        for (int k = 0; k < comp; ++k) {
+            // most significant byte of each channel (little-endian 16-bit)
+            c[k] = img.image[(i * comp + k) * bytes + (bytes - 1)];
+        }
+        if (comp <= 2) { c[3] = comp == 2 ? c[1] : 255; c[1] = c[2] = c[0]; }
+        s.texels.push_back(c[0] | (c[1] << 8) | (c[2] << 16) | (c[3] << 24));
+    }
+    int slot = (int)s.textures.size();
+    s.textures.push_back(t);
+    tt.index[key] = slot;
+    return slot;
+}
+
+}  // namespace
+
+void load_materials(const tinygltf::Model& m, const std::string& file, Scene& s) {
+    TextureTable tt;
+    for (size_t i = 0; i <= m.materials.size(); ++i) {
+        Material mt{};
+        mt.base_color = make_float4(1, 1, 1, 1);
+        mt.specular_color = make_float4(1, 1, 1, 1);
+        mt.metallic = 1.0f;   // glTF defaults
+        mt.roughness = 1.0f;
+        mt.ior = 1.5f;
+        mt.base_color_tex = mt.metal_rough_tex = mt.emission_tex = -1;
+        if (i == m.materials.size()) {  // default material for primitives without one
+            mt.metallic = 0.0f;
+            s.materials.push_back(mt);
+            s.material_names.push_back("(default)");
+            break;
+        }
+        const auto& g = m.materials[i];
+        std::string where = file + ", material " + std::to_string(i) + (g.name.empty() ? "" : " '" + g.name + "'");
+        const auto& pbr = g.pbrMetallicRoughness;
+        float bc[4];
+        for (int k = 0; k < 4; ++k)
+            bc[k] = std::clamp(finite_or(k < (int)pbr.baseColorFactor.size() ? pbr.baseColorFactor[k] : 1.0, 1.0f, where + " baseColorFactor", s), 0.0f, 1.0f);
+        mt.base_color = make_float4(bc[0], bc[1], bc[2], bc[3]);
+        mt.metallic = std::clamp(finite_or(pbr.metallicFactor, 1.0f, where + " metallicFactor", s), 0.0f, 1.0f);
+        mt.roughness = std::clamp(finite_or(pbr.roughnessFactor, 1.0f, where + " roughnessFactor", s), 0.0f, 1.0f);
+        mt.base_color_tex = add_texture(m, pbr.baseColorTexture.index, true, where, s, tt);
+        mt.metal_rough_tex = add_texture(m, pbr.metallicRoughnessTexture.index, false, where, s, tt);
+        float strength = 1.0f;
+        if (auto it = g.extensions.find("KHR_materials_emissive_strength"); it != g.extensions.end())
+            strength = std::max(0.0f, finite_or(value_number(it->second, "emissiveStrength", 1.0), 1.0f, where + " emissiveStrength", s));
+        float e[3];
+        for (int k = 0; k < 3; ++k)
+            e[k] = std::max(0.0f, finite_or(k < (int)g.emissiveFactor.size() ? g.emissiveFactor[k] : 0.0, 0.0f, where + " emissiveFactor", s)) * strength;
+        mt.emission = make_float4(e[0], e[1], e[2], 0);
+        mt.emission_tex = add_texture(m, g.emissiveTexture.index, true, where, s, tt);
+        if (mt.emission_tex >= 0 && e[0] + e[1] + e[2] > 0)
+            s.warnings.push_back(where + ": emissive texture modulates emission in shading, but light sampling uses the constant factor");
+
+        if (auto it = g.extensions.find("KHR_materials_specular"); it != g.extensions.end()) {
+            float sf = std::clamp(finite_or(value_number(it->second, "specularFactor", 1.0), 1.0f, where + " specularFactor", s), 0.0f, 1.0f);
+            float sc[3] = {1, 1, 1};
+            if (it->second.Has("specularColorFactor")) {
+                const auto& a = it->second.Get("specularColorFactor");
+                for (int k = 0; k < 3 && k < (int)a.ArrayLen(); ++k)
+                    sc[k] = std::max(0.0f, finite_or(a.Get(k).GetNumberAsDouble(), 1.0f, where + " specularColorFactor", s));
+            }
+            if (it->second.Has("specularTexture") || it->second.Has("specularColorTexture"))
+                s.warnings.push_back(where + ": KHR_materials_specular textures are not supported; factors used");
+            mt.specular_color = make_float4(sc[0], sc[1], sc[2], sf);
+        }
+        if (auto it = g.extensions.find("KHR_materials_ior"); it != g.extensions.end()) {
+            float ior = finite_or(value_number(it->second, "ior", 1.5), 1.5f, where + " ior", s);
+            if (ior == 0.0f) ior = 1e6f;  // spec: ior 0 means an infinitely dense medium (full Fresnel)
+            mt.ior = std::max(1.0f, ior);
+        }
+        bool thin = true;
+        if (auto it = g.extensions.find("KHR_materials_transmission"); it != g.extensions.end()) {
+            mt.transmission = std::clamp(finite_or(value_number(it->second, "transmissionFactor", 0.0), 0.0f, where + " transmissionFactor", s), 0.0f, 1.0f);
+            if (it->second.Has("transmissionTexture"))
+                s.warnings.push_back(where + ": transmissionTexture is not supported; factor used");
+        }
+        if (auto it = g.extensions.find("KHR_materials_volume"); it != g.extensions.end()) {
+            thin = !(value_number(it->second, "thicknessFactor", 0.0) > 0.0);
+            if (it->second.Has("attenuationDistance") || it->second.Has("attenuationColor"))
+                s.warnings.push_back(where + ": volume attenuation is not supported; the medium is clear");
+        }
+        mt.flags = (thin ? MATF_THIN : 0u) | (mt.roughness < MLT_DELTA_ROUGHNESS ? MATF_DELTA : 0u);
+        if (g.normalTexture.index >= 0) s.warnings.push_back(where + ": normalTexture is not supported; ignored");
+        if (g.alphaMode == "MASK" || g.alphaMode == "BLEND")
+            s.warnings.push_back(where + ": alphaMode " + g.alphaMode + " is not supported; rendered opaque");
+        for (const auto& e : g.extensions) {
+            static const char* known[] = {"KHR_materials_emissive_strength", "KHR_materials_specular", "KHR_materials_ior",
+                                          "KHR_materials_transmission", "KHR_materials_volume"};
+            bool ok = false;
+            for (const char* k : known) ok |= e.first == k;
+            if (!ok) s.warnings.push_back(where + ": extension " + e.first + " is not supported; ignored");
+        }
+        s.materials.push_back(mt);
+        s.material_names.push_back(g.name);
+    }
+}
+
+}  // namespace mlt

@@ -1,0 +1,192 @@
+#include "render.h"
+
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "gpu_scene.h"
+
+namespace mlt {
+
+std::atomic<bool>& interrupt_flag() {
+    static std::atomic<bool> flag{false};
+    return flag;
+}
+
+static void on_sigint(int) { interrupt_flag().store(true); }
+void install_interrupt_handler() {
+    std::signal(SIGINT, on_sigint);
+    std::signal(SIGTERM, on_sigint);
+}
+
+void print_progress(double f, double secs) {
+    const int width = 30;
+    if (f < 0) {
+        std::fprintf(stderr, "\r[%-*s] %7.1fs", width, "...", secs);
+    } else {
+        int n = (int)(std::min(1.0, f) * width);
+        std::string bar(n, '#');
+        std::fprintf(stderr, "\r[%-*s] %5.1f%% %7.1fs", width, bar.c_str(), 100.0 * std::min(1.0, f), secs);
+    }
+    std::fflush(stderr);
+}
+
+std::string RenderStats::summary() const {
+    char buf[512];
+    double s = seconds > 0 ? seconds : 1e-9;
+    const char* unit = integrator == "pt" ? "samples" : "mutations";
+    std::snprintf(buf, sizeof buf, "%s: %.2f s, %llu %s (%.3g %s/s), %llu rays (%.3g rays/s), program %.2f s%s%s",
+                  integrator.c_str(), seconds, samples, unit, samples / s, unit, rays, rays / s, build_seconds,
+                  build_cached ? " (cached)" : "", interrupted ? ", interrupted" : "");
+    return buf;
+}
+
+std::string RenderStats::json() const {
+    std::ostringstream o;
+    o << "{\n  \"integrator\": \"" << integrator << "\",\n  \"seconds\": " << seconds
+      << ",\n  \"build_seconds\": " << build_seconds << ",\n  \"build_cached\": " << (build_cached ? "true" : "false")
+      << ",\n  \"samples\": " << samples << ",\n  \"rays\": " << rays
+      << ",\n  \"interrupted\": " << (interrupted ? "true" : "false");
+    if (!extra_json.empty()) o << ",\n" << extra_json;
+    o << "\n}\n";
+    return o.str();
+}
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct PtShared {
+    std::mutex mu;
+    Film* film;
+    std::atomic<unsigned long long> next_sample{0};
+    std::atomic<unsigned long long> done_samples{0};  // per-pixel samples merged into the film
+    std::atomic<unsigned long long> rays{0};
+    std::atomic<bool> stop{false};
+    unsigned long long target = 0;  // 0: until time or interrupt
+    double time_limit = 0;
+    Clock::time_point start;
+    double build_seconds = 0;
+    bool build_cached = true;
+    std::string error;
+};
+
+void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
+    const Scene& s = ctx.scene;
+    FilterSpec filt = make_filter(ctx.settings.filter);
+    SceneInfo si = make_scene_info(s, ctx.bvh, ctx.settings.max_depth, ctx.settings.rr_depth, filt);
+    GpuScene gs(dev, s, ctx.bvh, si);
+    BuildStats bs;
+    Program& prog = dev.program("pt.cl", program_defines(s, ctx.settings.features == "generic"), &bs);
+    {
+        std::lock_guard<std::mutex> lk(sh.mu);
+        sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
+        sh.build_cached &= bs.from_cache;
+    }
+    cl_kernel k = prog.kernel("pt");
+    size_t npix = (size_t)s.camera.width * s.camera.height;
+    Buffer film = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
+    Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
+    std::vector<float> host(npix * 3);
+    unsigned pending = 0;         // samples in the device film not yet merged
+    unsigned spp_pass = 1;
+    auto last_flush = Clock::now();
+    auto flush = [&] {
+        if (!pending) return;
+        dev.read(film, host.data(), host.size() * sizeof(float));
+        cl_uint r = 0;
+        dev.read(rays, &r, sizeof r);
+        dev.fill_zero(film);
+        dev.fill_zero(rays);
+        std::lock_guard<std::mutex> lk(sh.mu);
+        sh.film->add(host);
+        sh.done_samples += pending;
+        sh.rays += r;
+        pending = 0;
+        last_flush = Clock::now();
+    };
+    while (!sh.stop.load() && !interrupt_flag().load()) {
+        if (sh.time_limit > 0 && since(sh.start) >= sh.time_limit) break;
+        unsigned long long first = sh.next_sample.fetch_add(spp_pass);
+        if (sh.target && first >= sh.target) break;
+        unsigned n = sh.target ? (unsigned)std::min<unsigned long long>(spp_pass, sh.target - first) : spp_pass;
+        cl_uint i = gs.bind(k, 0);
+        set_arg(k, i++, film);
+        set_arg(k, i++, rays);
+        set_arg(k, i++, (cl_uint)ctx.settings.seed);
+        set_arg(k, i++, (cl_uint)first);
+        set_arg(k, i++, (cl_uint)n);
+        auto t0 = Clock::now();
+        dev.run(k, npix);
+        dev.finish();
+        double dt = since(t0);
+        pending += n;
+        // Aim for passes of ~0.25 s so stop requests and the time limit are honoured promptly;
+        // the 32-bit ray counter bounds a pass too.
+        if (dt < 0.1 && spp_pass < 64) spp_pass *= 2;
+        else if (dt > 0.5 && spp_pass > 1) spp_pass /= 2;
+        if (since(last_flush) > 1.0 || pending > 200) flush();
+    }
+    flush();
+}
+
+}  // namespace
+
+RenderStats render_pt(RenderContext& ctx, Film& film) {
+    PtShared sh;
+    sh.film = &film;
+    const auto& st = ctx.settings;
+    sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 ? 0ull : 16ull);
+    sh.time_limit = st.time_limit;
+    sh.start = Clock::now();
+    std::vector<std::thread> threads;
+    std::vector<std::string> errors(ctx.devices.size());
+    std::atomic<int> running{(int)ctx.devices.size()};
+    for (size_t d = 0; d < ctx.devices.size(); ++d) {
+        threads.emplace_back([&, d] {
+            try {
+                pt_device_loop(ctx, *ctx.devices[d], sh);
+            } catch (const std::exception& e) {
+                errors[d] = e.what();
+                sh.stop = true;
+            }
+            --running;
+        });
+    }
+    while (running.load() > 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (ctx.progress) {
+            double f = sh.target ? (double)sh.done_samples / sh.target
+                                 : (sh.time_limit > 0 ? since(sh.start) / sh.time_limit : -1.0);
+            ctx.progress(f, since(sh.start));
+        }
+    }
+    for (auto& t : threads) t.join();
+    RenderStats rs;
+    rs.integrator = "pt";
+    rs.seconds = since(sh.start);
+    rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
+    rs.rays = sh.rays.load();
+    rs.build_seconds = sh.build_seconds;
+    rs.build_cached = sh.build_cached;
+    rs.interrupted = interrupt_flag().load();
+    for (auto& e : errors)
+        if (!e.empty()) rs.error = e;
+    film.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;
+    std::ostringstream o;
+    o << "  \"spp\": " << sh.done_samples.load() << ",\n  \"devices\": " << ctx.devices.size();
+    rs.extra_json = o.str();
+    return rs;
+}
+
+RenderStats render(RenderContext& ctx, Film& film) {
+    const std::string& i = ctx.settings.integrator;
+    if (i == "pt") return render_pt(ctx, film);
+    throw InputError("--integrator '" + i + "': expected pt, pssmlt or pmc");
+}
+
+}  // namespace mlt

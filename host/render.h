@@ -1,0 +1,53 @@
+// render.h: the integrator loop shared by every integrator: a list of devices,
+// a host film they merge into, stop conditions (samples, time, Ctrl-C) and stats.
+#pragma once
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bvh.h"
+#include "device.h"
+#include "film.h"
+#include "scene.h"
+#include "settings.h"
+
+namespace mlt {
+
+struct RenderStats {
+    std::string integrator;
+    double seconds = 0;               // wall time of the render loop
+    double build_seconds = 0;         // program build (all devices, max)
+    bool build_cached = false;
+    unsigned long long samples = 0;   // pixel samples (pt) or mutations (chains)
+    unsigned long long rays = 0;
+    bool interrupted = false;
+    std::string error;                // set if a device failed mid-render
+    std::string extra_json;           // integrator-specific statistics (a JSON object body)
+    std::string summary() const;
+    std::string json() const;
+};
+
+// Set by SIGINT; every render loop polls it and stops after the current pass.
+std::atomic<bool>& interrupt_flag();
+void install_interrupt_handler();
+
+// Progress: fraction done in [0,1] (negative: unknown) and elapsed seconds.
+using ProgressFn = std::function<void(double fraction, double seconds)>;
+void print_progress(double fraction, double seconds);
+
+struct RenderContext {
+    const Scene& scene;
+    const FlatBvh& bvh;
+    const RenderSettings& settings;
+    std::vector<Device*> devices;
+    ProgressFn progress;
+};
+
+RenderStats render_pt(RenderContext& ctx, Film& film);
+
+// Renders with settings.integrator; dispatches to the integrators.
+RenderStats render(RenderContext& ctx, Film& film);
+
+}  // namespace mlt

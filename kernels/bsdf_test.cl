@@ -1,0 +1,19 @@
+/* bsdf_test.cl: draws BSDF samples on the device for the host's chi-square and
+ * consistency tests. reads: params (16 floats, see tests/bsdf_test.cpp), wo;
+ * writes: out[i] = {wi.xyz, pdf}, {weight.rgb, is_delta + 2*valid}. */
+#include "shared/bsdf.h"
+
+__kernel void bsdf_sample_test(const __global float* prm, float4 wo, __global float4* out, uint seed, int n) {
+    int i = get_global_id(0);
+    if (i >= n) return;
+    BsdfParams p;
+    p.base = (float3)(prm[0], prm[1], prm[2]);
+    p.spec_color = (float3)(prm[3], prm[4], prm[5]);
+    p.metallic = prm[6]; p.alpha = prm[7]; p.specular = prm[8]; p.ior = prm[9];
+    p.transmission = prm[10]; p.thin = (int)prm[11]; p.delta = (int)prm[12];
+    uint key = pcg_hash(seed);
+    BsdfSample s = bsdf_sample(&p, wo.xyz, hash_uniform(key, (uint)i, 0u), hash_uniform(key, (uint)i, 1u),
+                               hash_uniform(key, (uint)i, 2u));
+    out[2 * i] = (float4)(s.wi, s.pdf);
+    out[2 * i + 1] = (float4)(s.weight, (float)(s.is_delta + 2 * s.valid));
+}

@@ -1,0 +1,17 @@
+/* probe.cl: reports the device's sizeof/offsetof of the shared structs.
+ * writes: out[PROBE_COUNT]; the host compares with its own (tests/layout_test.cpp). */
+#include "shared/types.h"
+
+#define OFF(T, f) ((int)(size_t)&(((T*)0)->f))
+__kernel void probe(__global int* out) {
+    if (get_global_id(0) != 0) return;
+    int k = 0;
+    out[k++] = sizeof(BvhNode);  out[k++] = OFF(BvhNode, child0); out[k++] = OFF(BvhNode, lo1); out[k++] = OFF(BvhNode, count1);
+    out[k++] = sizeof(TriGeom);  out[k++] = OFF(TriGeom, p2);
+    out[k++] = sizeof(TriShade); out[k++] = OFF(TriShade, uv);    out[k++] = OFF(TriShade, material); out[k++] = OFF(TriShade, emitter);
+    out[k++] = sizeof(Material); out[k++] = OFF(Material, metallic); out[k++] = OFF(Material, base_color_tex); out[k++] = OFF(Material, flags);
+    out[k++] = sizeof(Texture);
+    out[k++] = sizeof(Light);    out[k++] = OFF(Light, type);     out[k++] = OFF(Light, cos_inner);
+    out[k++] = sizeof(Camera);   out[k++] = OFF(Camera, tan_half_fov_y); out[k++] = OFF(Camera, height);
+    out[k++] = sizeof(SceneInfo); out[k++] = OFF(SceneInfo, num_lights); out[k++] = OFF(SceneInfo, filter_norm);
+}

@@ -1,0 +1,32 @@
+/* pt.cl: one path-tracing pass, one work item per pixel.
+ * reads: scene buffers; writes: film (adds spp filtered samples per pixel), ray_count. */
+#include "path.h"
+#include "film.h"
+
+__kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, uint seed,
+                 uint first_sample, uint spp) {
+    int pix = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int w = info->camera.width, h = info->camera.height;
+    if (pix >= w * h) return;
+    int px = pix % w, py = pix / w;
+    Sampler smp;
+    smp.u = 0;
+    smp.key = pcg_hash(seed ^ pcg_hash((uint)pix));
+    float3 sum = (float3)(0.0f);
+    uint rays = 0;
+    for (uint k = 0; k < spp; ++k) {
+        smp.index = first_sample + k;
+        float fx = (float)px + sampler_get(&smp, 0), fy = (float)py + sampler_get(&smp, 1);
+        float3 c = trace_path(&s, &smp, fx, fy, &rays);
+        if (!(c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f) || !isfinite(c.x + c.y + c.z)) continue;
+        if (info->filter_radius <= 0.5f) sum += c;
+        else film_splat(film, info, fx, fy, c);
+    }
+    atomic_add(ray_count, rays);
+    if (info->filter_radius <= 0.5f) {
+        film[3 * pix] += sum.x;
+        film[3 * pix + 1] += sum.y;
+        film[3 * pix + 2] += sum.z;
+    }
+}

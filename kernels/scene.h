@@ -1,0 +1,239 @@
+/* scene.h: device view of the scene (buffers bundled in one struct), camera
+ * rays, surface interactions, textures, light sampling and ray offsets. */
+#ifndef MLT_SCENE_H
+#define MLT_SCENE_H
+#include "shared/types.h"
+#include "shared/sampling.h"
+#include "shared/bsdf.h"
+#include "bvh.h"
+
+#define SCENE_PARAMS                                                                     \
+    const __global SceneInfo *info, const __global BvhNode *nodes,                       \
+        const __global TriGeom *tris, const __global TriShade *shade,                    \
+        const __global Material *materials, const __global Light *lights,                \
+        const __global float *light_cdf, const __global Texture *textures,               \
+        const __global uint *texels
+#define SCENE_ARGS info, nodes, tris, shade, materials, lights, light_cdf, textures, texels
+
+typedef struct {
+    const __global SceneInfo* info;
+    const __global BvhNode* nodes;
+    const __global TriGeom* tris;
+    const __global TriShade* shade;
+    const __global Material* materials;
+    const __global Light* lights;
+    const __global float* light_cdf;
+    const __global Texture* textures;
+    const __global uint* texels;
+} Scene;
+
+static inline Scene make_scene(SCENE_PARAMS) {
+    Scene s;
+    s.info = info; s.nodes = nodes; s.tris = tris; s.shade = shade; s.materials = materials;
+    s.lights = lights; s.light_cdf = light_cdf; s.textures = textures; s.texels = texels;
+    return s;
+}
+
+/* Ray origin offset along the geometric normal in integer ulps (Wächter and
+ * Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray
+ * Tracing Gems ch. 6): scale-independent, so it works at 1e-4 and 1e6 units. */
+static inline float3 offset_ray_origin(float3 p, float3 n) {
+    const float origin = 1.0f / 32.0f, float_scale = 1.0f / 65536.0f, int_scale = 256.0f;
+    int3 of = convert_int3(n * int_scale);
+    float3 pi = (float3)(as_float(as_int(p.x) + (p.x < 0.0f ? -of.x : of.x)),
+                         as_float(as_int(p.y) + (p.y < 0.0f ? -of.y : of.y)),
+                         as_float(as_int(p.z) + (p.z < 0.0f ? -of.z : of.z)));
+    return (float3)(fabs(p.x) < origin ? p.x + float_scale * n.x : pi.x,
+                    fabs(p.y) < origin ? p.y + float_scale * n.y : pi.y,
+                    fabs(p.z) < origin ? p.z + float_scale * n.z : pi.z);
+}
+
+static inline int scene_intersect(const Scene* s, float3 o, float3 d, float tmax, Hit* hit) {
+    Ray r = make_ray(o, d, tmax);
+    return bvh_traverse(s->nodes, s->tris, &r, hit, 0);
+}
+static inline int scene_occluded(const Scene* s, float3 o, float3 d, float tmax) {
+    Ray r = make_ray(o, d, tmax);
+    Hit h;
+    return bvh_traverse(s->nodes, s->tris, &r, &h, 1);
+}
+
+/* Camera ray through continuous film position (fx, fy) in pixels, y down. */
+static inline float3 camera_direction(const __global Camera* c, float fx, float fy) {
+    float sx = (2.0f * fx / (float)c->width - 1.0f) * c->tan_half_fov_y * c->aspect;
+    float sy = (1.0f - 2.0f * fy / (float)c->height) * c->tan_half_fov_y;
+    return normalize(c->forward.xyz + c->right.xyz * sx + c->up.xyz * sy);
+}
+
+#ifdef HAS_TEXTURES
+static inline float srgb_to_linear(float c) {
+    return c <= 0.04045f ? c * (1.0f / 12.92f) : pow((c + 0.055f) * (1.0f / 1.055f), 2.4f);
+}
+static inline float4 fetch_texel(const Scene* s, const __global Texture* t, int x, int y) {
+    uint v = s->texels[t->offset + y * t->width + x];
+    float4 c = (float4)((float)(v & 255u), (float)((v >> 8) & 255u), (float)((v >> 16) & 255u),
+                        (float)(v >> 24)) * (1.0f / 255.0f);
+    if (t->srgb) c = (float4)(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z), c.w);
+    return c;
+}
+/* Bilinear, repeat wrap. */
+static inline float4 sample_texture(const Scene* s, int index, float2 uv) {
+    const __global Texture* t = s->textures + index;
+    float x = (uv.x - floor(uv.x)) * (float)t->width - 0.5f;
+    float y = (uv.y - floor(uv.y)) * (float)t->height - 0.5f;
+    float fx = floor(x), fy = floor(y);
+    float ax = x - fx, ay = y - fy;
+    int x0 = ((int)fx + t->width) % t->width, y0 = ((int)fy + t->height) % t->height;
+    int x1 = (x0 + 1) % t->width, y1 = (y0 + 1) % t->height;
+    float4 c00 = fetch_texel(s, t, x0, y0), c10 = fetch_texel(s, t, x1, y0);
+    float4 c01 = fetch_texel(s, t, x0, y1), c11 = fetch_texel(s, t, x1, y1);
+    return mix(mix(c00, c10, ax), mix(c01, c11, ax), ay);
+}
+#endif
+
+typedef struct {
+    float3 p, ng, ns;          /* position, geometric and shading normal (same side) */
+    float2 uv;
+    int material;
+    int emitter;
+} Surface;
+
+static inline Surface surface_at(const Scene* s, const Hit* h, float3 o, float3 d) {
+    Surface sf;
+    const __global TriGeom* g = s->tris + h->prim;
+    const __global TriShade* sh = s->shade + h->prim;
+    float b0 = 1.0f - h->b1 - h->b2;
+    sf.p = g->p0.xyz * b0 + g->p1.xyz * h->b1 + g->p2.xyz * h->b2;
+    float3 ng = cross(g->p1.xyz - g->p0.xyz, g->p2.xyz - g->p0.xyz);
+    float len = length(ng);
+    sf.ng = len > 0.0f ? ng / len : -d;
+    float3 ns = sh->n0.xyz * b0 + sh->n1.xyz * h->b1 + sh->n2.xyz * h->b2;
+    float nl = length(ns);
+    ns = (nl > 0.0f && isfinite(nl)) ? ns / nl : sf.ng;
+    /* The geometric normal follows the stored normals (glTF outward side). */
+    if (dot(ns, sf.ng) < 0.0f) sf.ng = -sf.ng;
+    sf.ns = ns;
+    sf.uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
+                     sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
+    sf.material = sh->material;
+    sf.emitter = sh->emitter;
+    return sf;
+}
+
+static inline BsdfParams material_params(const Scene* s, const Surface* sf) {
+    const __global Material* m = s->materials + sf->material;
+    BsdfParams p;
+    p.base = m->base_color.xyz;
+    p.metallic = m->metallic;
+    float rough = m->roughness;
+#ifdef HAS_TEXTURES
+    if (m->base_color_tex >= 0) p.base *= sample_texture(s, m->base_color_tex, sf->uv).xyz;
+    if (m->metal_rough_tex >= 0) {
+        float4 mr = sample_texture(s, m->metal_rough_tex, sf->uv);
+        rough *= mr.y;
+        p.metallic *= mr.z;
+    }
+#endif
+    p.alpha = fmax(rough * rough, MLT_MIN_ALPHA);
+    p.delta = rough < MLT_DELTA_ROUGHNESS;
+    p.spec_color = m->specular_color.xyz;
+    p.specular = m->specular_color.w;
+    p.ior = m->ior;
+    p.transmission = m->transmission;
+    p.thin = (m->flags & MATF_THIN) != 0u;
+    return p;
+}
+
+static inline float3 material_emission(const Scene* s, const Surface* sf) {
+    const __global Material* m = s->materials + sf->material;
+    float3 e = m->emission.xyz;
+#ifdef HAS_TEXTURES
+    if (m->emission_tex >= 0) e *= sample_texture(s, m->emission_tex, sf->uv).xyz;
+#endif
+    return e;
+}
+
+typedef struct {
+    float3 wi;        /* unit direction from the shading point to the light */
+    float dist;       /* INFINITY for directional lights */
+    float3 L;         /* radiance (area) or radiance-equivalent contribution divided by pdf below */
+    float pdf;        /* solid-angle pdf including the pick probability; 0 for delta lights means "delta" */
+    int is_delta;
+    float3 lp, ln;    /* sampled light point and normal (area lights) */
+} LightSample;
+
+/* Pick a light by power from the CDF (binary search). */
+static inline int pick_light(const Scene* s, float u) {
+    int lo = 0, hi = s->info->num_lights - 1;
+    while (lo < hi) {
+        int mid = (lo + hi) >> 1;
+        if (s->light_cdf[mid] <= u) lo = mid + 1; else hi = mid;
+    }
+    return lo;
+}
+
+/* Sample incident light at p: L is the radiance arriving along wi for area
+ * lights (pdf in solid angle) or the intensity-derived radiance for delta lights. */
+static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1, float u2, LightSample* ls) {
+    if (s->info->num_lights == 0) return 0;
+    int li = pick_light(s, u_pick);
+    const __global Light* l = s->lights + li;
+    ls->is_delta = l->type != LIGHT_AREA;
+    if (l->type == LIGHT_AREA) {
+        float2 b = sample_triangle(u1, u2);
+        float3 q = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
+        float3 n = l->axis.xyz;
+        float3 v = q - p;
+        float d2 = dot(v, v);
+        if (!(d2 > 0.0f)) return 0;
+        float d = sqrt(d2);
+        ls->wi = v / d;
+        ls->dist = d;
+        float c = -dot(n, ls->wi);
+        if (c <= 0.0f) return 0;  /* behind the one-sided emitter */
+        ls->pdf = l->pmf * d2 / (c * l->area);
+        ls->L = l->radiance.xyz;
+        ls->lp = q;
+        ls->ln = n;
+        return ls->pdf > 0.0f && isfinite(ls->pdf);
+    }
+#ifdef HAS_PUNCTUAL_LIGHTS
+    if (l->type == LIGHT_DIRECTIONAL) {
+        ls->wi = -l->p0.xyz;
+        ls->dist = INFINITY;
+        ls->L = l->radiance.xyz;
+        ls->pdf = l->pmf;
+        return 1;
+    }
+    float3 v = l->p0.xyz - p;
+    float d2 = dot(v, v);
+    if (!(d2 > 0.0f)) return 0;
+    float d = sqrt(d2);
+    ls->wi = v / d;
+    ls->dist = d;
+    float att = 1.0f;
+    if (l->type == LIGHT_SPOT) {
+        /* KHR_lights_punctual spot falloff. */
+        float cd = dot(l->axis.xyz, -ls->wi);
+        float scale = 1.0f / fmax(0.001f, l->cos_inner - l->cos_outer);
+        float a = clamp((cd - l->cos_outer) * scale, 0.0f, 1.0f);
+        att = a * a;
+    }
+    ls->L = l->radiance.xyz * (att / d2);
+    ls->pdf = l->pmf;
+    return att > 0.0f;
+#else
+    return 0;
+#endif
+}
+
+/* Solid-angle pdf that sample_light would pick point q on emitter `emitter`, seen from p. */
+static inline float light_pdf_area(const Scene* s, int emitter, float3 p, float3 q) {
+    const __global Light* l = s->lights + emitter;
+    float3 v = q - p;
+    float d2 = dot(v, v);
+    float c = -dot(l->axis.xyz, v) / sqrt(d2);
+    return c > 0.0f ? l->pmf * d2 / (c * l->area) : 0.0f;
+}
+
+#endif

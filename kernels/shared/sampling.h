@@ -1,0 +1,86 @@
+/* sampling.h: random numbers and warps from [0,1)^2, shared by host and device. */
+#ifndef MLT_SAMPLING_H
+#define MLT_SAMPLING_H
+#include "compat.h"
+MLT_BEGIN
+
+#define MLT_PI 3.14159265358979323846f
+#define MLT_INV_PI 0.31830988618379067154f
+#define ONE_MINUS_EPS 0x1.fffffep-1f
+
+/* PCG output permutation used as a hash (Jarzynski & Olano 2020, "Hash
+ * Functions for GPU Rendering"). */
+MLT_FN uint pcg_hash(uint v) {
+    uint state = v * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return (word >> 22u) ^ word;
+}
+
+/* 24 random bits to a float in [0,1): never returns 1.0. */
+MLT_FN float uint_to_unit(uint x) { return (float)(x >> 8) * (1.0f / 16777216.0f); }
+
+/* Counter-based uniform number: the same (key, index, dim) always gives the same value. */
+MLT_FN float hash_uniform(uint key, uint index, uint dim) {
+    return uint_to_unit(pcg_hash(key ^ pcg_hash(index ^ pcg_hash(dim + 0x9e3779b9u))));
+}
+
+/* xorshift32 step for a per-work-item stream. */
+MLT_FN uint xorshift32(uint* s) {
+    uint x = *s;
+    x ^= x << 13; x ^= x >> 17; x ^= x << 5;
+    *s = x;
+    return x;
+}
+MLT_FN float rng_next(uint* s) { return uint_to_unit(xorshift32(s)); }
+
+MLT_FN float max3(float3 v) { return fmax(v.x, fmax(v.y, v.z)); }
+MLT_FN float luminance(float3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+MLT_FN float safe_sqrt(float x) { return sqrt(fmax(x, 0.0f)); }
+
+/* Orthonormal basis from a unit normal (Duff et al. 2017, JCGT 6(1)). */
+MLT_FN void make_frame(float3 n, float3* t, float3* b) {
+    float sign = n.z >= 0.0f ? 1.0f : -1.0f;
+    float a = -1.0f / (sign + n.z);
+    float c = n.x * n.y * a;
+    *t = make_float3(1.0f + sign * n.x * n.x * a, sign * c, -sign * n.x);
+    *b = make_float3(c, sign + n.y * n.y * a, -n.y);
+}
+MLT_FN float3 to_local(float3 v, float3 t, float3 b, float3 n) {
+    return make_float3(dot(v, t), dot(v, b), dot(v, n));
+}
+MLT_FN float3 from_local(float3 v, float3 t, float3 b, float3 n) {
+    return t * v.x + b * v.y + n * v.z;
+}
+
+/* Shirley-Chiu concentric square-to-disk map. */
+MLT_FN float2 concentric_disk(float u1, float u2) {
+    float a = 2.0f * u1 - 1.0f, b = 2.0f * u2 - 1.0f;
+    if (a == 0.0f && b == 0.0f) return make_float2(0.0f, 0.0f);
+    float r, phi;
+    if (fabs(a) > fabs(b)) { r = a; phi = (MLT_PI / 4.0f) * (b / a); }
+    else { r = b; phi = (MLT_PI / 2.0f) - (MLT_PI / 4.0f) * (a / b); }
+    return make_float2(r * cos(phi), r * sin(phi));
+}
+
+/* Cosine-weighted hemisphere around +z (Malley's method); pdf = cos / pi. */
+MLT_FN float3 sample_cosine_hemisphere(float u1, float u2) {
+    float2 d = concentric_disk(u1, u2);
+    float z = safe_sqrt(1.0f - d.x * d.x - d.y * d.y);
+    return make_float3(d.x, d.y, z);
+}
+
+/* Uniform point on a triangle: barycentrics (b1, b2) of p1, p2 (square-root
+ * parameterisation, Shirley 1992). */
+MLT_FN float2 sample_triangle(float u1, float u2) {
+    float s = sqrt(u1);
+    return make_float2(s * (1.0f - u2), s * u2);
+}
+
+/* Veach's power heuristic, beta = 2. */
+MLT_FN float power_heuristic(float pa, float pb) {
+    float a = pa * pa, b = pb * pb;
+    return (a + b) > 0.0f ? a / (a + b) : 0.0f;
+}
+
+MLT_END
+#endif

@@ -1,0 +1,101 @@
+/* types.h: every struct that crosses the host/device line, defined once.
+ * Only 4-byte scalars and float4; explicit padding; the host static_asserts the
+ * layout (host/layout.cpp) and a probe kernel (kernels/probe.cl) reports the
+ * device's view so a test can compare both. */
+#ifndef MLT_TYPES_H
+#define MLT_TYPES_H
+#include "compat.h"
+MLT_BEGIN
+
+/* Two-wide BVH node holding both children's boxes (Aila & Laine 2009 layout).
+ * count_i > 0: child_i is a leaf = triangles [child_i, child_i + count_i).
+ * count_i == 0 and child_i >= 0: child_i is an inner node index.
+ * child_i < 0: empty slot (only in a one-leaf tree). See docs/bvh.md. */
+typedef struct MLT_ALIGN16 {
+    float lo0[3]; int child0;
+    float hi0[3]; int count0;
+    float lo1[3]; int child1;
+    float hi1[3]; int count1;
+} BvhNode;
+
+/* Triangle vertices in BVH leaf order (w unused). */
+typedef struct MLT_ALIGN16 {
+    float4 p0, p1, p2;
+} TriGeom;
+
+/* Per-triangle shading data, same order as TriGeom. */
+typedef struct MLT_ALIGN16 {
+    float4 n0, n1, n2;          /* world-space vertex normals; w unused */
+    float uv[6];                /* texcoord 0 of the three vertices */
+    int material;
+    int emitter;                /* index into lights[] or -1 */
+} TriShade;
+
+#define MATF_THIN 1u            /* thin-walled transmission (no refraction) */
+#define MATF_DELTA 2u           /* roughness below MLT_DELTA_ROUGHNESS: exact delta lobes */
+
+typedef struct MLT_ALIGN16 {
+    float4 base_color;          /* linear rgb, a */
+    float4 emission;            /* linear rgb radiance (factor * strength) */
+    float4 specular_color;      /* KHR_materials_specular colour; w = specular factor */
+    float metallic, roughness, ior, transmission;
+    int base_color_tex, metal_rough_tex, emission_tex, flags;
+} Material;
+
+/* Texture: RGBA8 texels packed in one uint buffer; srgb != 0 decodes to linear. */
+typedef struct MLT_ALIGN16 {
+    int width, height, offset, srgb;
+} Texture;
+
+#define LIGHT_AREA 0
+#define LIGHT_POINT 1
+#define LIGHT_SPOT 2
+#define LIGHT_DIRECTIONAL 3
+
+typedef struct MLT_ALIGN16 {
+    float4 p0, p1, p2;          /* area: triangle; point/spot: p0 = position; directional: p0 = direction of travel */
+    float4 radiance;            /* area: radiance; point/spot: intensity (W/sr); directional: irradiance */
+    float4 axis;                /* spot: direction of travel; area: unit normal of the emitting side */
+    int type;
+    float area;                 /* area light: triangle area */
+    float pmf;                  /* probability of picking this light */
+    float cos_outer;            /* spot cone, glTF KHR_lights_punctual */
+    float cos_inner;
+    int pad0, pad1, pad2;
+} Light;
+
+typedef struct MLT_ALIGN16 {
+    float4 position;            /* world */
+    float4 right, up, forward;  /* world-from-camera basis, unit vectors */
+    float tan_half_fov_y;
+    float aspect;
+    int width, height;
+} Camera;
+
+/* Scene-wide constants in one small buffer. */
+typedef struct MLT_ALIGN16 {
+    Camera camera;
+    float4 scene_center;        /* w = bounding radius */
+    int num_lights, num_triangles, num_nodes, max_depth;
+    int rr_depth;               /* Russian roulette starts after this many bounces */
+    float filter_radius;        /* pixels; <= 0.5 means box */
+    float filter_alpha;         /* Gaussian falloff */
+    float filter_norm;          /* 1 / integral of the truncated filter */
+} SceneInfo;
+
+/* Primary-sample dimensions: 2 for the film, then PATH_DIMS per bounce. */
+#define CAMERA_DIMS 2
+#define PATH_DIMS 7
+#define DIM_LOBE 0
+#define DIM_BSDF_U 1
+#define DIM_BSDF_V 2
+#define DIM_LIGHT_PICK 3
+#define DIM_LIGHT_U 4
+#define DIM_LIGHT_V 5
+#define DIM_RR 6
+
+/* Layout probe: what the device reports for sizeof/offsetof. */
+#define PROBE_COUNT 24
+
+MLT_END
+#endif

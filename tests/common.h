@@ -1,0 +1,41 @@
+// common.h: shared fixtures for the test binary: one OpenCL device per process
+// (programs are built once and cached on disk), scene paths, image statistics.
+#pragma once
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bvh.h"
+#include "device.h"
+#include "film.h"
+#include "render.h"
+#include "scene.h"
+
+namespace mlt_test {
+
+inline std::string scene_path(const std::string& name) { return std::string(MLT_SOURCE_DIR) + "/scenes/" + name; }
+inline std::string tmp_path(const std::string& name) { return std::string(MLT_BINARY_DIR) + "/test-tmp/" + name; }
+void ensure_tmp_dir();
+
+// The first OpenCL device (PoCL in CI), created once per process.
+mlt::Device& device();
+
+// Loads a scene and builds its BVH at a given resolution.
+struct LoadedScene {
+    mlt::Scene scene;
+    mlt::FlatBvh bvh;
+};
+LoadedScene load(const std::string& path, int width, int height);
+
+// Renders with the given settings on device() and returns the linear image.
+std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, mlt::RenderStats* stats = nullptr);
+
+// Mean of (x - r)^2 / (r^2 + 0.01) over pixels and channels (DESIGN.md relMSE).
+double rel_mse(const std::vector<float>& x, const std::vector<float>& r);
+double mean_luminance(const std::vector<float>& rgb);
+bool all_finite(const std::vector<float>& v);
+
+}  // namespace mlt_test

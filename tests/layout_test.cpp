@@ -1,0 +1,40 @@
+// Host struct layouts equal the device's, read back from the probe kernel.
+#include <cstddef>
+
+#include "common.h"
+
+using namespace mlt;
+
+// The host's own view, checked at compile time (STYLE.md 1).
+static_assert(sizeof(BvhNode) == 64, "BvhNode");
+static_assert(sizeof(TriGeom) == 48, "TriGeom");
+static_assert(sizeof(TriShade) == 80, "TriShade");
+static_assert(sizeof(Material) == 80, "Material");
+static_assert(sizeof(Texture) == 16, "Texture");
+static_assert(sizeof(Light) == 112, "Light");
+static_assert(sizeof(Camera) == 80, "Camera");
+static_assert(sizeof(SceneInfo) == 128, "SceneInfo");
+static_assert(offsetof(TriShade, material) == 72, "TriShade.material");
+static_assert(offsetof(Light, type) == 80, "Light.type");
+
+TEST(Layout, HostMatchesDevice) {
+    Device& dev = mlt_test::device();
+    Program& p = dev.program("probe.cl", "");
+    cl_kernel k = p.kernel("probe");
+    Buffer out = dev.alloc(PROBE_COUNT * sizeof(int), nullptr, "probe");
+    set_arg(k, 0, out);
+    dev.run(k, 1);
+    std::vector<int> d(PROBE_COUNT);
+    dev.read(out, d.data(), d.size() * sizeof(int));
+    std::vector<int> h = {
+        (int)sizeof(BvhNode), (int)offsetof(BvhNode, child0), (int)offsetof(BvhNode, lo1), (int)offsetof(BvhNode, count1),
+        (int)sizeof(TriGeom), (int)offsetof(TriGeom, p2),
+        (int)sizeof(TriShade), (int)offsetof(TriShade, uv), (int)offsetof(TriShade, material), (int)offsetof(TriShade, emitter),
+        (int)sizeof(Material), (int)offsetof(Material, metallic), (int)offsetof(Material, base_color_tex), (int)offsetof(Material, flags),
+        (int)sizeof(Texture),
+        (int)sizeof(Light), (int)offsetof(Light, type), (int)offsetof(Light, cos_inner),
+        (int)sizeof(Camera), (int)offsetof(Camera, tan_half_fov_y), (int)offsetof(Camera, height),
+        (int)sizeof(SceneInfo), (int)offsetof(SceneInfo, num_lights), (int)offsetof(SceneInfo, filter_norm)};
+    ASSERT_EQ(h.size(), (size_t)PROBE_COUNT);
+    for (int i = 0; i < PROBE_COUNT; ++i) EXPECT_EQ(h[i], d[i]) << "probe entry " << i;
+}

@@ -1,0 +1,467 @@
+#!/usr/bin/env python3
+"""Generate the renderer's test scenes as self-contained glTF 2.0 files.
+
+Every scene is written as one .gltf file whose binary buffer is embedded as a
+base64 data URI.  Units are metres, +Y is up, and all geometry is baked into
+world space (mesh nodes carry no transform); only the camera node uses
+translation/rotation.  Quads use flat per-face normals with their own four
+vertices, and triangles are wound counter-clockwise when seen from the side
+the normal points to.
+
+Usage:
+    make_scenes.py                      # all scenes into ../scenes
+    make_scenes.py --scene door         # one scene
+    make_scenes.py --furnace-albedo 0.8 --furnace-emission 0.25 --out f.gltf
+"""
+
+import argparse
+import base64
+import json
+import math
+import os
+import struct
+
+FLOAT = 5126
+UNSIGNED_INT = 5125
+ARRAY_BUFFER = 34962
+ELEMENT_ARRAY_BUFFER = 34963
+TRIANGLES = 4
+
+WHITE_CORNELL = [0.73, 0.73, 0.73, 1.0]
+RED_CORNELL = [0.63, 0.065, 0.05, 1.0]
+GREEN_CORNELL = [0.14, 0.45, 0.091, 1.0]
+CORNELL_CAMERA = dict(translation=[0.0, 1.0, 3.4], yfov=0.6911)
+
+DOOR_GAP = 0.05      # free edge offset from the closed position, metres
+DOOR_WIDTH = 0.8
+DOOR_HEIGHT = 2.0
+DOOR_THICKNESS = 0.04
+WALL_HALF = 0.005    # half spacing of the two dividing-wall faces
+
+
+# ---------------------------------------------------------------- vectors
+
+def sub(a, b):
+    return [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+
+
+def cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0]]
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def normalize(a):
+    n = math.sqrt(dot(a, a))
+    return [a[0] / n, a[1] / n, a[2] / n]
+
+
+def f32(x):
+    """Round a Python float to the nearest float32 (what the buffer stores)."""
+    return struct.unpack('<f', struct.pack('<f', x))[0]
+
+
+def rotate_y(p, angle, pivot=(0.0, 0.0, 0.0)):
+    """Rotate point p by angle (radians, right-handed) about a vertical axis."""
+    c, s = math.cos(angle), math.sin(angle)
+    x, z = p[0] - pivot[0], p[2] - pivot[2]
+    return [pivot[0] + c * x + s * z, p[1], pivot[2] - s * x + c * z]
+
+
+# ---------------------------------------------------------------- geometry
+
+def axis_vector(axis, sign):
+    v = [0.0, 0.0, 0.0]
+    v[axis] = float(sign)
+    return v
+
+
+def rect_corners(axis, value, u_range, v_range):
+    """Corners of an axis-aligned rectangle on the plane `axis` = value."""
+    u_axis, v_axis = [a for a in range(3) if a != axis]
+    corners = []
+    for u, v in ((u_range[0], v_range[0]), (u_range[1], v_range[0]),
+                 (u_range[1], v_range[1]), (u_range[0], v_range[1])):
+        p = [0.0, 0.0, 0.0]
+        p[axis], p[u_axis], p[v_axis] = value, u, v
+        corners.append(p)
+    return corners
+
+
+class Geometry:
+    """Triangle soup accumulator: positions, normals and uint32 indices."""
+
+    def __init__(self):
+        self.positions, self.normals, self.indices = [], [], []
+
+    def quad(self, corners, facing=None):
+        """Add a planar quad with a flat normal.
+
+        The normal comes from the winding of `corners`; if `facing` is given
+        the winding is flipped where needed so the normal points along it.
+        """
+        corners = [list(c) for c in corners]
+        n = normalize(cross(sub(corners[1], corners[0]),
+                            sub(corners[2], corners[0])))
+        if facing is not None and dot(n, facing) < 0.0:
+            corners.reverse()
+            n = [-n[0], -n[1], -n[2]]
+        base = len(self.positions)
+        self.positions += corners
+        self.normals += [n] * 4
+        self.indices += [base, base + 1, base + 2, base, base + 2, base + 3]
+
+    def rect(self, axis, value, facing, u_range, v_range):
+        """Axis-aligned rectangle on the plane `axis` = value.
+
+        axis is 0/1/2 for x/y/z; facing is +1 or -1 along that axis; the
+        ranges cover the two remaining axes in increasing order.
+        """
+        self.quad(rect_corners(axis, value, u_range, v_range), axis_vector(axis, facing))
+
+    def box(self, lo, hi, angle=0.0, pivot=(0.0, 0.0, 0.0), bottom=True):
+        """Box with outward normals, rotated by angle about a vertical axis
+        through pivot; bottom=False leaves out the face at y = lo[1]."""
+        for axis in range(3):
+            u_axis, v_axis = [a for a in range(3) if a != axis]
+            for side, bound in ((-1, lo), (+1, hi)):
+                if axis == 1 and side < 0 and not bottom:
+                    continue
+                corners = rect_corners(axis, bound[axis], (lo[u_axis], hi[u_axis]),
+                                       (lo[v_axis], hi[v_axis]))
+                self.quad([rotate_y(c, angle, pivot) for c in corners],
+                          rotate_y(axis_vector(axis, side), angle))
+
+    def uv_sphere(self, centre, radius, segments, rings):
+        """UV sphere with smooth outward normals; no degenerate pole triangles."""
+        base = len(self.positions)
+        for i in range(rings + 1):
+            theta = math.pi * i / rings
+            for j in range(segments + 1):
+                phi = 2.0 * math.pi * j / segments
+                n = [math.sin(theta) * math.cos(phi), math.cos(theta),
+                     math.sin(theta) * math.sin(phi)]
+                self.normals.append(n)
+                self.positions.append([centre[k] + radius * n[k] for k in range(3)])
+        row = segments + 1
+        for i in range(rings):
+            for j in range(segments):
+                v00 = base + i * row + j
+                v01, v10, v11 = v00 + 1, v00 + row, v00 + row + 1
+                if i != 0:
+                    self.indices += [v00, v01, v10]
+                if i != rings - 1:
+                    self.indices += [v01, v11, v10]
+
+
+# ---------------------------------------------------------------- glTF
+
+class Gltf:
+    """Minimal glTF 2.0 document builder with a single embedded buffer."""
+
+    def __init__(self, scene_name):
+        self.doc = {
+            'asset': {'version': '2.0', 'generator': 'mlt make_scenes.py'},
+            'scene': 0,
+            'scenes': [{'name': scene_name, 'nodes': []}],
+            'nodes': [], 'meshes': [], 'materials': [], 'cameras': [],
+            'accessors': [], 'bufferViews': [], 'buffers': [],
+        }
+        self.blob = bytearray()
+        self.extensions = set()
+
+    def _view(self, data, target):
+        while len(self.blob) % 4:
+            self.blob.append(0)
+        self.doc['bufferViews'].append({'buffer': 0, 'byteOffset': len(self.blob),
+                                        'byteLength': len(data), 'target': target})
+        self.blob += data
+        return len(self.doc['bufferViews']) - 1
+
+    def _accessor(self, view, component, count, kind, **extra):
+        acc = {'bufferView': view, 'byteOffset': 0, 'componentType': component,
+               'count': count, 'type': kind}
+        acc.update(extra)
+        self.doc['accessors'].append(acc)
+        return len(self.doc['accessors']) - 1
+
+    def add_mesh(self, name, geometry, material):
+        """Add a one-primitive triangle mesh; returns the mesh index."""
+        pos, nrm, idx = geometry.positions, geometry.normals, geometry.indices
+        assert len(pos) == len(nrm) and idx and len(idx) % 3 == 0
+        pack3 = lambda vs: b''.join(struct.pack('<3f', *v) for v in vs)
+        lo = [f32(min(p[i] for p in pos)) for i in range(3)]
+        hi = [f32(max(p[i] for p in pos)) for i in range(3)]
+        p_acc = self._accessor(self._view(pack3(pos), ARRAY_BUFFER), FLOAT,
+                               len(pos), 'VEC3', min=lo, max=hi)
+        n_acc = self._accessor(self._view(pack3(nrm), ARRAY_BUFFER), FLOAT,
+                               len(nrm), 'VEC3')
+        i_data = struct.pack('<%dI' % len(idx), *idx)
+        i_acc = self._accessor(self._view(i_data, ELEMENT_ARRAY_BUFFER),
+                               UNSIGNED_INT, len(idx), 'SCALAR')
+        self.doc['meshes'].append({'name': name, 'primitives': [{
+            'attributes': {'POSITION': p_acc, 'NORMAL': n_acc},
+            'indices': i_acc, 'material': material, 'mode': TRIANGLES}]})
+        return len(self.doc['meshes']) - 1
+
+    def add_material(self, name, base_color, metallic=0.0, roughness=1.0,
+                     emissive=None, extensions=None):
+        """Add a metallic-roughness material; returns the material index."""
+        mat = {'name': name, 'pbrMetallicRoughness': {
+            'baseColorFactor': list(base_color),
+            'metallicFactor': metallic, 'roughnessFactor': roughness}}
+        if emissive is not None:
+            mat['emissiveFactor'] = list(emissive)
+        if extensions:
+            mat['extensions'] = extensions
+            self.extensions.update(extensions)
+        self.doc['materials'].append(mat)
+        return len(self.doc['materials']) - 1
+
+    def add_emitter(self, name, strength=None, color=(1.0, 1.0, 1.0)):
+        """Black emissive material, optionally boosted by emissive_strength."""
+        ext = None
+        if strength is not None:
+            ext = {'KHR_materials_emissive_strength': {'emissiveStrength': strength}}
+        return self.add_material(name, [0.0, 0.0, 0.0, 1.0], emissive=color,
+                                 extensions=ext)
+
+    def add_node(self, name, mesh=None, **fields):
+        """Add a root node to the scene; returns the node index."""
+        node = {'name': name}
+        if mesh is not None:
+            node['mesh'] = mesh
+        node.update(fields)
+        self.doc['nodes'].append(node)
+        self.doc['scenes'][0]['nodes'].append(len(self.doc['nodes']) - 1)
+        return len(self.doc['nodes']) - 1
+
+    def add_object(self, name, geometry, material):
+        """Mesh plus the node that places it (at the origin)."""
+        return self.add_node(name, self.add_mesh(name, geometry, material))
+
+    def add_camera(self, translation, yfov, rotation=None):
+        """Perspective camera node; glTF cameras look down their local -Z."""
+        self.doc['cameras'].append({'name': 'camera', 'type': 'perspective',
+                                    'perspective': {'yfov': yfov, 'aspectRatio': 1.0,
+                                                    'znear': 0.01}})
+        fields = {'camera': len(self.doc['cameras']) - 1,
+                  'translation': list(translation)}
+        if rotation is not None:
+            fields['rotation'] = list(rotation)
+        return self.add_node('camera', **fields)
+
+    def to_json(self):
+        doc = dict(self.doc)
+        if self.extensions:
+            doc['extensionsUsed'] = sorted(self.extensions)
+        uri = ('data:application/octet-stream;base64,'
+               + base64.b64encode(bytes(self.blob)).decode('ascii'))
+        doc['buffers'] = [{'byteLength': len(self.blob), 'uri': uri}]
+        return json.dumps(doc, indent=1)
+
+
+# ---------------------------------------------------------------- scenes
+
+def rect_geometry(*args):
+    g = Geometry()
+    g.rect(*args)
+    return g
+
+
+def open_room(gltf, colours):
+    """Cornell-style room x,z in [-1,1], y in [0,2], open at z=+1.
+
+    colours maps floor/ceiling/back/left/right to material indices.
+    """
+    span = (-1.0, 1.0)
+    walls = [('floor', 1, 0.0, +1, span, span),
+             ('ceiling', 1, 2.0, -1, span, span),
+             ('back_wall', 2, -1.0, +1, span, (0.0, 2.0)),
+             ('left_wall', 0, -1.0, +1, (0.0, 2.0), span),
+             ('right_wall', 0, 1.0, -1, (0.0, 2.0), span)]
+    for name, axis, value, facing, u, v in walls:
+        gltf.add_object(name, rect_geometry(axis, value, facing, u, v), colours[name])
+
+
+def ceiling_light(gltf, size, height, centre, material):
+    """Square downward-facing emitter of edge `size` centred at (x, z)."""
+    h = size * 0.5
+    g = rect_geometry(1, height, -1, (centre[0] - h, centre[0] + h),
+                      (centre[1] - h, centre[1] + h))
+    gltf.add_object('light', g, material)
+
+
+def cornell():
+    gltf = Gltf('cornell')
+    white = gltf.add_material('white', WHITE_CORNELL)
+    red = gltf.add_material('red', RED_CORNELL)
+    green = gltf.add_material('green', GREEN_CORNELL)
+    light = gltf.add_emitter('light', strength=17.0)
+    open_room(gltf, dict(floor=white, ceiling=white, back_wall=white,
+                         left_wall=red, right_wall=green))
+    for name, centre, size, angle in (
+            ('short_box', (0.35, 0.35), (0.6, 0.6, 0.6), math.radians(-17.0)),
+            ('tall_box', (-0.35, -0.3), (0.6, 1.2, 0.6), math.radians(17.0))):
+        lo = [centre[0] - size[0] / 2, 0.0, centre[1] - size[2] / 2]
+        hi = [centre[0] + size[0] / 2, size[1], centre[1] + size[2] / 2]
+        g = Geometry()
+        g.box(lo, hi, angle, pivot=(centre[0], 0.0, centre[1]), bottom=False)
+        gltf.add_object(name, g, white)
+    ceiling_light(gltf, 0.5, 1.98, (0.0, 0.0), light)
+    gltf.add_camera(**CORNELL_CAMERA)
+    return gltf
+
+
+def caustic():
+    gltf = Gltf('caustic')
+    white = gltf.add_material('white', WHITE_CORNELL)
+    glass = gltf.add_material('glass', [1.0, 1.0, 1.0, 1.0], roughness=0.0, extensions={
+        'KHR_materials_transmission': {'transmissionFactor': 1.0},
+        'KHR_materials_ior': {'ior': 1.5},
+        'KHR_materials_volume': {'thicknessFactor': 0.8}})
+    light = gltf.add_emitter('light', strength=400.0)
+    open_room(gltf, dict(floor=white, ceiling=white, back_wall=white,
+                         left_wall=white, right_wall=white))
+    g = Geometry()
+    g.uv_sphere((0.0, 0.45, 0.0), 0.4, segments=48, rings=24)
+    gltf.add_object('glass_sphere', g, glass)
+    ceiling_light(gltf, 0.1, 1.98, (0.0, 0.0), light)
+    gltf.add_camera(**CORNELL_CAMERA)
+    return gltf
+
+
+def wall_with_door(z, facing, hole_x, hole_top, x_span=(-2.0, 2.0), top=2.5):
+    """Wall on the plane z with a door hole touching the floor.
+
+    Built from three trapezoids sharing the hole's corner vertices, so the
+    wall has no T-junctions.
+    """
+    (x0, x1), (h0, h1) = x_span, hole_x
+    n = axis_vector(2, facing)
+    g = Geometry()
+    g.quad([[x0, 0, z], [h0, 0, z], [h0, hole_top, z], [x0, top, z]], n)
+    g.quad([[h1, 0, z], [x1, 0, z], [x1, top, z], [h1, hole_top, z]], n)
+    g.quad([[h0, hole_top, z], [h1, hole_top, z], [x1, top, z], [x0, top, z]], n)
+    return g
+
+
+def closed_room(gltf, prefix, z_range, materials, skip_face):
+    """Room x in [-2,2], y in [0,2.5] over z_range, with inward normals.
+
+    skip_face ('near' = the z_range[1] face, 'far' = z_range[0]) is left
+    out; the dividing wall takes its place.
+    """
+    xs, ys = (-2.0, 2.0), (0.0, 2.5)
+    faces = [('floor', 1, ys[0], +1, xs, z_range),
+             ('ceiling', 1, ys[1], -1, xs, z_range),
+             ('left_wall', 0, xs[0], +1, ys, z_range),
+             ('right_wall', 0, xs[1], -1, ys, z_range),
+             ('far', 2, z_range[0], +1, xs, ys),
+             ('near', 2, z_range[1], -1, xs, ys)]
+    for name, axis, value, facing, u, v in faces:
+        if name == skip_face:
+            continue
+        label = {'far': 'back_wall', 'near': 'front_wall'}.get(name, name)
+        gltf.add_object(prefix + label, rect_geometry(axis, value, facing, u, v),
+                        materials.get(name, materials['default']))
+
+
+def door():
+    gltf = Gltf('door')
+    white = gltf.add_material('white', [0.7, 0.7, 0.7, 1.0])
+    grey = gltf.add_material('grey_floor', [0.4, 0.4, 0.4, 1.0])
+    light = gltf.add_emitter('light', strength=50.0)
+    hole_x, hole_top = (0.2, 1.0), DOOR_HEIGHT
+
+    closed_room(gltf, 'view_', (0.0, 4.0), dict(default=white, floor=grey), 'far')
+    gltf.add_object('view_divider', wall_with_door(+WALL_HALF, +1, hole_x, hole_top), white)
+    closed_room(gltf, 'lit_', (-4.0, 0.0), dict(default=white), 'near')
+    gltf.add_object('lit_divider', wall_with_door(-WALL_HALF, -1, hole_x, hole_top), white)
+
+    # Thin faces lining the opening between the two divider faces.
+    jamb = Geometry()
+    zs = (-WALL_HALF, WALL_HALF)
+    jamb.rect(0, hole_x[0], +1, (0.0, hole_top), zs)
+    jamb.rect(0, hole_x[1], -1, (0.0, hole_top), zs)
+    jamb.rect(1, hole_top, -1, hole_x, zs)
+    gltf.add_object('door_frame', jamb, white)
+
+    # Door slab hinged at x=1.0, swung into the light room so the centre
+    # of its free edge sits DOOR_GAP behind the closed position.
+    angle = math.asin(DOOR_GAP / DOOR_WIDTH)
+    slab = Geometry()
+    t = DOOR_THICKNESS * 0.5
+    slab.box([hole_x[1] - DOOR_WIDTH, 0.0, -t], [hole_x[1], DOOR_HEIGHT, t],
+             angle=-angle, pivot=(hole_x[1], 0.0, 0.0))
+    gltf.add_object('door_slab', slab, white)
+
+    ceiling_light(gltf, 1.0, 2.49, (0.0, -2.0), light)
+    gltf.add_camera([0.0, 1.3, 3.8], 0.9)
+    return gltf
+
+
+def furnace(albedo=0.5, emission=1.0):
+    if not 0.0 <= albedo < 1.0:
+        raise ValueError('furnace albedo must be in [0, 1)')
+    if emission < 0.0:
+        raise ValueError('furnace emission must be non-negative')
+    gltf = Gltf('furnace')
+    # emissiveFactor is limited to [0, 1]; larger values need the extension.
+    # specularFactor 0 removes the Fresnel layer: a pure Lambertian of albedo rho,
+    # so the analytic answer L_e / (1 - rho) holds exactly.
+    emissive = [min(emission, 1.0)] * 3
+    ext = {'KHR_materials_specular': {'specularFactor': 0.0}}
+    if emission > 1.0:
+        ext['KHR_materials_emissive_strength'] = {'emissiveStrength': emission}
+    mat = gltf.add_material('furnace', [albedo, albedo, albedo, 1.0],
+                            emissive=emissive, extensions=ext)
+    span = (-1.0, 1.0)
+    g = Geometry()
+    for axis in range(3):
+        g.rect(axis, -1.0, +1, span, span)
+        g.rect(axis, 1.0, -1, span, span)
+    gltf.add_object('furnace_cube', g, mat)
+    gltf.add_camera([0.0, 0.0, 0.0], 1.2)
+    gltf.doc['scenes'][0]['extras'] = {'analytic_radiance': emission / (1.0 - albedo),
+                                       'albedo': albedo, 'emission': emission}
+    return gltf
+
+
+SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace}
+
+
+def main():
+    default_dir = os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'scenes')
+    ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    ap.add_argument('--scene', choices=sorted(SCENES), help='write only this scene')
+    ap.add_argument('--dir', default=default_dir, help='output folder')
+    ap.add_argument('--out', help='output file path (single scene, default furnace)')
+    ap.add_argument('--furnace-albedo', type=float, default=0.5)
+    ap.add_argument('--furnace-emission', type=float, default=1.0)
+    args = ap.parse_args()
+
+    names = [args.scene] if args.scene else sorted(SCENES)
+    if args.out and not args.scene:
+        names = ['furnace']
+    for name in names:
+        try:
+            if name == 'furnace':
+                gltf = furnace(args.furnace_albedo, args.furnace_emission)
+            else:
+                gltf = SCENES[name]()
+        except ValueError as err:
+            ap.error(str(err))
+        path = args.out or os.path.join(args.dir, name + '.gltf')
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        with open(path, 'w') as f:
+            f.write(gltf.to_json())
+        print('wrote %s' % os.path.normpath(path))
+
+
+if __name__ == '__main__':
+    main()
