@@ -144,8 +144,9 @@ Program& Device::program(const std::string& main_file, const std::string& define
     }
     auto t0 = std::chrono::steady_clock::now();
     std::string src = resolve_kernel_source(main_file);
-    // No -cl-fast-relaxed-math: it implies finite math, and the NaN/Inf guards must survive.
-    std::string options = "-cl-std=CL1.2 -cl-mad-enable " + defines;
+    // No -cl-fast-relaxed-math (it implies finite math, and the NaN/Inf guards
+    // must survive) and no -cl-mad-enable (watertight edge tests need exact products).
+    std::string options = "-cl-std=CL1.2 " + defines;
     char hex[32];
     std::snprintf(hex, sizeof hex, "%016llx",
                   fnv1a(info_.platform_name + "|" + info_.name + "|" + info_.driver + "|" + options + "|" + src));

@@ -5,6 +5,10 @@
 #define MLT_BVH_H
 #include "shared/types.h"
 
+/* The edge functions must be exactly antisymmetric between triangles sharing an
+ * edge; a fused multiply-add would break that, so no contraction here. */
+#pragma OPENCL FP_CONTRACT OFF
+
 #define BVH_STACK 64
 
 typedef struct {
@@ -72,8 +76,9 @@ static inline float box_entry(const Ray* r, const float* lo, const float* hi, fl
     float tz0 = (lo[2] - r->o.z) * r->inv_d.z, tz1 = (hi[2] - r->o.z) * r->inv_d.z;
     float tn = fmax(fmax(fmin(tx0, tx1), fmin(ty0, ty1)), fmax(fmin(tz0, tz1), 0.0f));
     float tf = fmin(fmin(fmax(tx0, tx1), fmax(ty0, ty1)), fmin(fmax(tz0, tz1), tmax));
-    /* 1 + 2 ulp slack keeps thin boxes watertight (Ize 2013, "Robust BVH Ray Traversal"). */
-    return tn <= tf * 1.00000024f ? tn : INFINITY;
+    /* Conservative far distance, 1 + 2*gamma(3) (Ize 2013, "Robust BVH Ray
+     * Traversal", JCGT 2(2)), so rays through shared edges and flat boxes are kept. */
+    return tn <= tf * 1.0000008f ? tn : INFINITY;
 }
 
 /* any_hit != 0: stop at the first hit (shadow rays). Returns 1 if something was hit. */

@@ -1,0 +1,207 @@
+// BSDF sampling on the device (kernels/bsdf_test.cl) against the pdf that the
+// same shared header computes on the host: chi-square goodness of fit per lobe
+// configuration, and pdf/eval consistency of every sample.
+#include <cstdio>
+
+#include "common.h"
+#include "shared/bsdf.h"
+
+using namespace mlt;
+
+namespace {
+
+struct Case {
+    const char* name;
+    BsdfParams p;
+    float cos_o;  // wo's cosine; negative = from inside a solid
+};
+
+BsdfParams params(float base, float metallic, float roughness, float specular, float transmission, bool thin,
+                  float ior = 1.5f) {
+    BsdfParams p{};
+    p.base = make_float3(base, base * 0.9f, base * 0.8f);
+    p.spec_color = make_float3(1, 1, 1);
+    p.metallic = metallic;
+    p.alpha = std::max(roughness * roughness, MLT_MIN_ALPHA);
+    p.delta = roughness < MLT_DELTA_ROUGHNESS;
+    p.specular = specular;
+    p.ior = ior;
+    p.transmission = transmission;
+    p.thin = thin;
+    return p;
+}
+
+float3 wo_from_cos(float c) {
+    float s = std::sqrt(std::max(0.0f, 1.0f - c * c));
+    return make_float3(s * 0.8f, s * 0.6f, c);
+}
+
+// Device samples: out[2i] = (wi, pdf), out[2i+1] = (weight, is_delta + 2*valid).
+std::vector<float4> device_samples(const BsdfParams& p, float3 wo, int n, unsigned seed) {
+    Device& dev = mlt_test::device();
+    Program& prog = dev.program("bsdf_test.cl", "-DHAS_TRANSMISSION");
+    cl_kernel k = prog.kernel("bsdf_sample_test");
+    float prm[16] = {p.base.x, p.base.y, p.base.z, p.spec_color.x, p.spec_color.y, p.spec_color.z, p.metallic, p.alpha,
+                     p.specular, p.ior, p.transmission, (float)p.thin, (float)p.delta, 0, 0, 0};
+    Buffer pb = dev.alloc(sizeof prm, prm, "params", CL_MEM_READ_ONLY);
+    Buffer ob = dev.alloc((size_t)n * 2 * sizeof(float4), nullptr, "samples");
+    cl_float4 w = {{wo.x, wo.y, wo.z, 0}};
+    set_arg(k, 0, pb);
+    set_arg(k, 1, w);
+    set_arg(k, 2, ob);
+    set_arg(k, 3, (cl_uint)seed);
+    set_arg(k, 4, (cl_int)n);
+    dev.run(k, n);
+    std::vector<float4> out((size_t)n * 2);
+    dev.read(ob, out.data(), out.size() * sizeof(float4));
+    return out;
+}
+
+// Upper tail of chi-square with k dof (Wilson-Hilferty normal approximation).
+double chi2_pvalue(double x, int k) {
+    double z = (std::cbrt(x / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
+    return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+
+const int kZ = 20, kPhi = 40, kSub = 24;  // bins over the sphere in (cos theta, phi): equal solid angle
+
+class BsdfLobe : public ::testing::TestWithParam<Case> {};
+
+TEST_P(BsdfLobe, ChiSquareAndConsistency) {
+    const Case& c = GetParam();
+    float3 wo = wo_from_cos(c.cos_o);
+    const int n = 400000;
+    auto s = device_samples(c.p, wo, n, 1);
+
+    // Observed histogram; delta and invalid samples counted apart.
+    std::vector<double> obs(kZ * kPhi, 0.0);
+    int n_delta = 0, n_invalid = 0, bad_pdf = 0, bad_weight = 0;
+    float max_werr = 0;
+    for (int i = 0; i < n; ++i) {
+        float4 a = s[2 * i], b = s[2 * i + 1];
+        int flags = (int)b.w;
+        if (!(flags & 2)) { ++n_invalid; continue; }
+        if (flags & 1) { ++n_delta; continue; }
+        float3 wi = make_float3(a.x, a.y, a.z);
+        float pdf_host = bsdf_pdf(&c.p, wo, wi);
+        float3 f = bsdf_eval(&c.p, wo, wi);
+        if (!(std::fabs(pdf_host - a.w) <= 2e-3f * pdf_host + 1e-6f)) ++bad_pdf;
+        float3 wexp = f * (std::fabs(wi.z) / pdf_host);
+        float3 wdev = make_float3(b.x, b.y, b.z);
+        float err = max3(fabs(wexp - wdev)) / std::max(1e-3f, max3(wexp));
+        if (!std::isfinite(max3(wdev))) err = INFINITY;
+        max_werr = std::max(max_werr, err);
+        if (!(err < 2e-3f)) ++bad_weight;
+        int zi = std::clamp((int)((wi.z + 1.0f) * 0.5f * kZ), 0, kZ - 1);
+        float phi = std::atan2(wi.y, wi.x);
+        if (phi < 0) phi += 2 * MLT_PI;
+        int pi = std::clamp((int)(phi / (2 * MLT_PI) * kPhi), 0, kPhi - 1);
+        obs[zi * kPhi + pi] += 1;
+    }
+    // Device and host run the same code in float; they may differ only where the
+    // function is steep (Fresnel at the critical angle from inside a solid, where
+    // the transmitted cosine goes as a square root): allow 1 in 10^4 beyond 0.2%,
+    // none beyond 10%.
+    EXPECT_LE(bad_pdf, n / 10000) << "device pdf differs from host bsdf_pdf";
+    EXPECT_LE(bad_weight, n / 10000) << "sample weight differs from eval * |cos| / pdf";
+    EXPECT_LT(max_werr, 0.1f) << "largest relative weight difference";
+
+    // Expected counts: the host pdf integrated over each bin (midpoint rule on a kSub^2 grid).
+    std::vector<double> expct(kZ * kPhi, 0.0);
+    double total = 0;
+    for (int zi = 0; zi < kZ; ++zi)
+        for (int pi = 0; pi < kPhi; ++pi) {
+            double acc = 0;
+            for (int a = 0; a < kSub; ++a)
+                for (int b = 0; b < kSub; ++b) {
+                    double z = -1.0 + 2.0 * (zi + (a + 0.5) / kSub) / kZ;
+                    double phi = 2 * M_PI * (pi + (b + 0.5) / kSub) / kPhi;
+                    double r = std::sqrt(std::max(0.0, 1 - z * z));
+                    float3 wi = make_float3((float)(r * std::cos(phi)), (float)(r * std::sin(phi)), (float)z);
+                    acc += bsdf_pdf(&c.p, wo, wi);
+                }
+            double e = acc * (2.0 / kZ) * (2 * M_PI / kPhi) / (kSub * kSub) * n;
+            expct[zi * kPhi + pi] = e;
+            total += e;
+        }
+    // Non-delta mass plus the delta fraction plus failed samples must account for all samples.
+    double frac_cont = total / n;
+    double frac_obs = (double)(n - n_delta - n_invalid) / n;
+    EXPECT_NEAR(frac_cont, frac_obs, 0.01) << "integral of the pdf differs from the share of non-delta samples";
+
+    // Chi-square with bins of expected count < 5 pooled (Numerical Recipes practice).
+    double chi2 = 0, pool_o = 0, pool_e = 0;
+    int dof = -1;
+    for (size_t i = 0; i < obs.size(); ++i) {
+        if (expct[i] < 5) { pool_o += obs[i]; pool_e += expct[i]; continue; }
+        chi2 += (obs[i] - expct[i]) * (obs[i] - expct[i]) / expct[i];
+        ++dof;
+    }
+    if (pool_e >= 5) { chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e; ++dof; }
+    else EXPECT_LT(pool_o, 25) << "samples fell where the pdf is ~0";
+    ASSERT_GT(dof, 0);
+    double p = chi2_pvalue(chi2, dof);
+    std::printf("[%s] chi2 %.1f dof %d p %.3g; delta %.4f invalid %.4f; max weight error %.2g\n", c.name, chi2, dof,
+                p, (double)n_delta / n, (double)n_invalid / n, max_werr);
+    // 12 cases: significance 1e-3 per case keeps a false alarm below ~1%; the
+    // integration error of the expected counts is far below the sampling noise.
+    EXPECT_GT(p, 1e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Lobes, BsdfLobe,
+    ::testing::Values(Case{"lambert", params(0.8f, 0, 1, 0, 0, true), 0.7f},
+                      Case{"plastic_rough", params(0.5f, 0, 0.7f, 1, 0, true), 0.5f},
+                      Case{"plastic_grazing", params(0.5f, 0, 0.5f, 1, 0, true), 0.08f},
+                      Case{"metal_rough", params(0.9f, 1, 0.6f, 1, 0, true), 0.6f},
+                      Case{"metal_glossy", params(0.9f, 1, 0.35f, 1, 0, true), 0.9f},
+                      Case{"mixed", params(0.6f, 0.4f, 0.5f, 0.8f, 0, true), 0.4f},
+                      Case{"glass_rough_outside", params(1, 0, 0.5f, 1, 1, false), 0.7f},
+                      Case{"glass_rough_inside", params(1, 0, 0.5f, 1, 1, false), -0.8f},
+                      Case{"thin_rough", params(1, 0, 0.5f, 1, 1, true), 0.6f},
+                      Case{"translucent_mix", params(0.7f, 0.2f, 0.6f, 1, 0.5f, false), 0.5f},
+                      Case{"smooth_plastic", params(0.6f, 0, 0, 1, 0, true), 0.5f},
+                      Case{"smooth_glass_diffuse_mix", params(0.6f, 0, 0, 1, 0.5f, false), 0.5f}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+// Smooth dielectric: delta reflection with probability ~F, refraction obeying
+// Snell's law, and the expected weight equal to F + (1 - F) / eta^2.
+TEST(BsdfDelta, SmoothGlass) {
+    BsdfParams p = params(1, 0, 0, 1, 1, false);
+    p.base = make_float3(1, 1, 1);
+    for (float c : {0.9f, 0.5f, 0.2f, -0.9f, -0.5f}) {
+        float3 wo = wo_from_cos(c);
+        const int n = 100000;
+        auto s = device_samples(p, wo, n, 99);
+        double sum_w = 0;
+        int refl = 0, valid = 0;
+        float eta = c > 0 ? 1.5f : 1.0f / 1.5f;
+        for (int i = 0; i < n; ++i) {
+            float3 wi = make_float3(s[2 * i].x, s[2 * i].y, s[2 * i].z);
+            int flags = (int)s[2 * i + 1].w;
+            if (!(flags & 2)) continue;
+            ++valid;
+            ASSERT_TRUE(flags & 1) << "smooth glass has only delta lobes";
+            sum_w += s[2 * i + 1].x;
+            if (wi.z * wo.z > 0) {
+                ++refl;
+                EXPECT_NEAR(wi.x, -wo.x, 1e-5);
+                EXPECT_NEAR(wi.z, wo.z, 1e-5);
+            } else {
+                // Snell: sin_o = eta * sin_i
+                float so = std::sqrt(wo.x * wo.x + wo.y * wo.y), si = std::sqrt(wi.x * wi.x + wi.y * wi.y);
+                EXPECT_NEAR(so, eta * si, 1e-4);
+            }
+        }
+        float co = std::fabs(c);
+        float3 F = fresnel_dielectric(&p, co, eta);
+        double expected = F.x + (1.0 - F.x) / (eta * eta);
+        double mean = sum_w / n;
+        std::printf("[smooth glass cos %.1f] reflect %.4f (F %.4f) mean weight %.4f expected %.4f\n", c, (double)refl / n,
+                    F.x, mean, expected);
+        // Weights are bounded by 1/0.1 = 10 (lobe floor), so 5 sigma of the mean is < 0.02.
+        EXPECT_NEAR(mean, expected, 0.02);
+    }
+}
+
+}  // namespace
