@@ -27,8 +27,8 @@ static const char* kUsage =
     "\n"
     "render options:\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
-    "  --integrator NAME     pt (path tracer) [pt]\n"
-    "  --spp N               samples per pixel [16 unless --time is given]\n"
+    "  --integrator NAME     pt (path tracer), pssmlt (Kelemen PSSMLT) or pmc (PMC-ERPT) [pt]\n"
+    "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces [8]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
@@ -40,6 +40,17 @@ static const char* kUsage =
     "  --features generic    build the program with every feature instead of the scene's\n"
     "  --stats FILE          write statistics as JSON\n"
     "  --quiet               no progress bar\n"
+    "\n"
+    "Markov-chain options (pssmlt, pmc):\n"
+    "  --chains N            population size [from the device: 8192 per CPU compute unit, 4096 per GPU one]\n"
+    "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [4 per chain, at least 65536]\n"
+    "  --large-step P        large-step probability (pssmlt), initial large-step weight (pmc) [0.3, Kelemen 2002]\n"
+    "  --small-steps LIST    Kelemen small-step kinds as lo:hi,... [1/4096:1/256,1/1024:1/64,1/64:1/8]\n"
+    "  --chain-length L      pmc: mutations per chain [64; Cline 2005 uses ~100]\n"
+    "  --energy-quantum E    pmc: energy per chain e_d [0: total seed energy / population]\n"
+    "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
+    "  --adapt-rate R        pmc: blend of new weights per generation [0.5]\n"
+    "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
     "Ctrl-C stops the render and still writes the image so far.\n";
 
 [[noreturn]] static void usage_error(const std::string& msg) {
@@ -104,7 +115,8 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
 
 static int cmd_render(const RenderSettings& st) {
     make_filter(st.filter);  // validate before the long part
-    if (st.integrator != "pt") throw InputError("--integrator '" + st.integrator + "': expected pt");
+    if (st.integrator != "pt" && st.integrator != "pssmlt" && st.integrator != "pmc")
+        throw InputError("--integrator '" + st.integrator + "': expected pt, pssmlt or pmc");
     LoadOptions lo;
     lo.camera_name = st.camera;
     lo.width = st.width;
@@ -134,7 +146,7 @@ static int cmd_render(const RenderSettings& st) {
         write_image(st.output, film.width, film.height, film.image());
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
-    std::printf("%s\n", rs.summary().c_str());
+    std::printf("%s\n%s", rs.summary().c_str(), rs.extra_text.c_str());
     if (!st.stats_json.empty()) {
         std::ofstream f(st.stats_json);
         if (!f) throw InputError(st.stats_json + ": cannot write statistics");

@@ -1,5 +1,6 @@
 // gltf_load.cpp: glTF 2.0 geometry, node hierarchy and camera (tinygltf).
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -69,8 +70,7 @@ std::vector<double> read_accessor(const tinygltf::Model& m, int index, int ncomp
     if (comps != ncomp) throw InputError(aw + ": expected " + std::to_string(ncomp) + " components, got " + std::to_string(comps));
     int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
     if (csize <= 0) throw InputError(aw + ": bad component type " + std::to_string(a.componentType));
-    std::vector<double> out(a.count * ncomp, 0.0);
-    if (a.bufferView < 0) return out;  // all zeros per spec
+    if (a.bufferView < 0) return std::vector<double>(a.count * ncomp, 0.0);  // all zeros per spec
     if (a.bufferView >= (int)m.bufferViews.size()) throw InputError(aw + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
     const auto& bv = m.bufferViews[a.bufferView];
     if (bv.buffer < 0 || bv.buffer >= (int)m.buffers.size()) throw InputError(aw + ": buffer " + std::to_string(bv.buffer) + " does not exist");
@@ -79,11 +79,16 @@ std::vector<double> read_accessor(const tinygltf::Model& m, int index, int ncomp
     size_t stride = bv.byteStride ? bv.byteStride : elem;
     size_t start = bv.byteOffset + a.byteOffset;
     if (a.count > 0) {
-        size_t end = start + stride * (a.count - 1) + elem;
-        if (a.byteOffset + stride * (a.count - 1) + elem > bv.byteLength || end > buf.size())
+        // Saturating, so a huge count cannot wrap around; checked before allocating.
+        auto add = [](size_t x, size_t y) { return x > SIZE_MAX - y ? SIZE_MAX : x + y; };
+        auto mul = [](size_t x, size_t y) { return y && x > SIZE_MAX / y ? SIZE_MAX : x * y; };
+        size_t in_view = add(add(a.byteOffset, mul(stride, a.count - 1)), elem);
+        size_t end = add(bv.byteOffset, in_view);
+        if (in_view > bv.byteLength || end > buf.size())
             throw InputError(aw + ": reads bytes up to " + std::to_string(end) + " but its buffer view/buffer holds " +
                              std::to_string(std::min(bv.byteOffset + bv.byteLength, buf.size())));
     }
+    std::vector<double> out(a.count * ncomp, 0.0);
     for (size_t i = 0; i < a.count; ++i) {
         const unsigned char* p = buf.data() + start + i * stride;
         for (int c = 0; c < ncomp; ++c) {
@@ -169,9 +174,9 @@ struct Loader {
             c[0] = a[4] * a[8] - a[5] * a[7]; c[1] = a[5] * a[6] - a[3] * a[8]; c[2] = a[3] * a[7] - a[4] * a[6];
             c[3] = a[2] * a[7] - a[1] * a[8]; c[4] = a[0] * a[8] - a[2] * a[6]; c[5] = a[1] * a[6] - a[0] * a[7];
             c[6] = a[1] * a[5] - a[2] * a[4]; c[7] = a[2] * a[3] - a[0] * a[5]; c[8] = a[0] * a[4] - a[1] * a[3];
-            // column j of the inverse-transpose is the cofactor row for column j of a
-            nm = {c[0] / det, c[3] / det, c[6] / det, 0, c[1] / det, c[4] / det, c[7] / det, 0,
-                  c[2] / det, c[5] / det, c[8] / det, 0, 0, 0, 0, 1};
+            // c is the cofactor matrix of a, column-major like a: inverse-transpose = c / det
+            nm = {c[0] / det, c[1] / det, c[2] / det, 0, c[3] / det, c[4] / det, c[5] / det, 0,
+                  c[6] / det, c[7] / det, c[8] / det, 0, 0, 0, 0, 1};
         }
         bool mirror = det < 0;
         for (size_t t = 0; t + 2 < idx.size(); t += 3) {

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <thread>
 
+#include "chain_render.h"
 #include "gpu_scene.h"
 
 namespace mlt {
@@ -186,6 +187,8 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
 RenderStats render(RenderContext& ctx, Film& film) {
     const std::string& i = ctx.settings.integrator;
     if (i == "pt") return render_pt(ctx, film);
+    if (i == "pssmlt") return render_pssmlt(ctx, film);
+    if (i == "pmc") return render_pmc(ctx, film);
     throw InputError("--integrator '" + i + "': expected pt, pssmlt or pmc");
 }
 

@@ -24,7 +24,8 @@ struct RenderStats {
     unsigned long long rays = 0;
     bool interrupted = false;
     std::string error;                // set if a device failed mid-render
-    std::string extra_json;           // integrator-specific statistics (a JSON object body)
+    std::string extra_json;           // integrator-specific statistics (JSON object members)
+    std::string extra_text;           // the same for people (printed after the summary)
     std::string summary() const;
     std::string json() const;
 };

@@ -16,6 +16,11 @@ static_assert(sizeof(Camera) == 80, "Camera");
 static_assert(sizeof(SceneInfo) == 128, "SceneInfo");
 static_assert(offsetof(TriShade, material) == 72, "TriShade.material");
 static_assert(offsetof(Light, type) == 80, "Light.type");
+static_assert(sizeof(MutationParams) == 112, "MutationParams");
+static_assert(sizeof(ChainState) == 48, "ChainState");
+static_assert(sizeof(Proposal) == 32, "Proposal");
+static_assert(sizeof(SplatRecord) == 32, "SplatRecord");
+static_assert(sizeof(KindStats) == 32, "KindStats");
 
 TEST(Layout, HostMatchesDevice) {
     Device& dev = mlt_test::device();
@@ -34,7 +39,9 @@ TEST(Layout, HostMatchesDevice) {
         (int)sizeof(Texture),
         (int)sizeof(Light), (int)offsetof(Light, type), (int)offsetof(Light, cos_inner),
         (int)sizeof(Camera), (int)offsetof(Camera, tan_half_fov_y), (int)offsetof(Camera, height),
-        (int)sizeof(SceneInfo), (int)offsetof(SceneInfo, num_lights), (int)offsetof(SceneInfo, filter_norm)};
+        (int)sizeof(SceneInfo), (int)offsetof(SceneInfo, num_lights), (int)offsetof(SceneInfo, filter_norm),
+        (int)sizeof(MutationParams), (int)offsetof(MutationParams, num_kinds),
+        (int)sizeof(ChainState), (int)sizeof(Proposal), (int)sizeof(SplatRecord), (int)sizeof(KindStats)};
     ASSERT_EQ(h.size(), (size_t)PROBE_COUNT);
     for (int i = 0; i < PROBE_COUNT; ++i) EXPECT_EQ(h[i], d[i]) << "probe entry " << i;
 }

@@ -94,8 +94,63 @@ typedef struct MLT_ALIGN16 {
 #define DIM_LIGHT_V 5
 #define DIM_RR 6
 
+/* ---- Markov chains (kernels/mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
+
+#define MAX_KINDS 8
+#define KIND_LARGE 0            /* kind 0 is always the large step (fresh uniform u) */
+
+/* Mixture of mutation kinds for one generation: the same for every chain, so
+ * each mutation is a valid Metropolis-Hastings kernel. Kind k > 0 is a Kelemen
+ * small step with |delta| = hi * exp(-log(hi/lo) * xi) on each coordinate. */
+typedef struct MLT_ALIGN16 {
+    float cdf[MAX_KINDS];       /* cumulative selection probabilities */
+    float lo[MAX_KINDS];
+    float hi[MAX_KINDS];
+    int num_kinds;
+    int dims;                   /* primary-sample dimensions per chain */
+    float jump_cap2;            /* squared image-plane jump credited at most (statistics) */
+    int pad0;
+} MutationParams;
+
+/* Per-chain state that stays on the device. */
+typedef struct MLT_ALIGN16 {
+    float4 contrib;             /* C(u) rgb, w = F(u) */
+    float fx, fy;               /* film position of u */
+    uint rng;                   /* xorshift32 state */
+    int kind;                   /* kind of the pending proposal */
+    uint accepted, rejected;
+    uint run;                   /* current run of rejections */
+    uint longest_run;
+} ChainState;
+
+/* The evaluated proposal of one chain. */
+typedef struct MLT_ALIGN16 {
+    float4 contrib;             /* C(u') rgb, w = F(u') */
+    float fx, fy;
+    uint rays;
+    int pad0;
+} Proposal;
+
+/* Two per chain per step (proposal with a, current with 1 - a): rgb already C/F * weight. */
+typedef struct MLT_ALIGN16 {
+    float4 rgb;
+    float fx, fy;
+    int pad0, pad1;
+} SplatRecord;
+
+/* Per-kind statistics of one batch, accumulated with atomics, read by the host. */
+typedef struct MLT_ALIGN16 {
+    uint proposed, accepted;
+    float sum_accept;           /* sum of acceptance probabilities a */
+    float sum_jump2;            /* sum of a * min(|film jump|^2, cap^2), pixels^2 (expected squared jump) */
+    float sum_f_proposed;       /* sum of F(u') (large steps: estimates b) */
+    float sum_jump;             /* sum of a * |film jump| in pixels (mean image-plane jump) */
+    uint zero_f;                /* proposals with F(u') = 0 or not finite */
+    uint pad0;
+} KindStats;
+
 /* Layout probe: what the device reports for sizeof/offsetof. */
-#define PROBE_COUNT 24
+#define PROBE_COUNT 30
 
 MLT_END
 #endif

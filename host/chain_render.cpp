@@ -1,0 +1,78 @@
+#include "chain_render.h"
+
+#include <sstream>
+#include <thread>
+
+#include "render.h"
+
+namespace mlt {
+
+double ChainRunShared::elapsed() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+bool ChainRunShared::out_of_time(const RenderSettings& st) const {
+    return interrupt_flag().load() || (st.time_limit > 0 && elapsed() >= st.time_limit) ||
+           (budget && spent.load() >= budget);
+}
+
+void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
+    if (kinds.size() < k.size()) kinds.resize(k.size());
+    for (size_t i = 0; i < k.size(); ++i) kinds[i].add(k[i]);
+}
+
+std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::function<void(int, Device&)>& body) {
+    std::vector<std::thread> threads;
+    std::vector<std::string> errors(ctx.devices.size());
+    std::atomic<int> running{(int)ctx.devices.size()};
+    for (size_t d = 0; d < ctx.devices.size(); ++d)
+        threads.emplace_back([&, d] {
+            try {
+                body((int)d, *ctx.devices[d]);
+            } catch (const std::exception& e) {
+                errors[d] = e.what();
+            }
+            --running;
+        });
+    while (running.load() > 0) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        if (ctx.progress) {
+            const auto& st = ctx.settings;
+            double f = sh.budget ? (double)sh.spent.load() / sh.budget
+                                 : (st.time_limit > 0 ? sh.elapsed() / st.time_limit : -1.0);
+            ctx.progress(f, sh.elapsed());
+        }
+    }
+    for (auto& t : threads) t.join();
+    for (auto& e : errors)
+        if (!e.empty()) return e;
+    return "";
+}
+
+std::string kinds_json(const std::vector<std::string>& names, const std::vector<KindTotals>& k) {
+    std::ostringstream o;
+    o << "  \"kinds\": [";
+    for (size_t i = 0; i < k.size(); ++i) {
+        double p = std::max(1.0, k[i].proposed);
+        o << (i ? ", " : "") << "{\"name\": \"" << (i < names.size() ? names[i] : "?") << "\", \"proposed\": " << k[i].proposed
+          << ", \"acceptance\": " << k[i].sum_accept / p << ", \"accepted_fraction\": " << k[i].accepted / p
+          << ", \"mean_jump_px\": " << k[i].sum_jump / p << ", \"esjd_px2\": " << k[i].sum_jump2 / p
+          << ", \"zero_f_fraction\": " << k[i].zero_f / p << "}";
+    }
+    o << "]";
+    return o.str();
+}
+
+std::string kinds_summary(const std::vector<std::string>& names, const std::vector<KindTotals>& k) {
+    std::ostringstream o;
+    char buf[256];
+    for (size_t i = 0; i < k.size(); ++i) {
+        double p = std::max(1.0, k[i].proposed);
+        std::snprintf(buf, sizeof buf, "  %-24s proposed %12.0f  acceptance %.3f  mean jump %7.2f px\n",
+                      i < names.size() ? names[i].c_str() : "?", k[i].proposed, k[i].sum_accept / p, k[i].sum_jump / p);
+        o << buf;
+    }
+    return o.str();
+}
+
+}  // namespace mlt

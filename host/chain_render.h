@@ -1,0 +1,53 @@
+// chain_render.h: what the two chain integrators share: per-device threads,
+// the host film merge, stop conditions and the statistics they report.
+#pragma once
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <sstream>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "chains.h"
+#include "render.h"
+
+namespace mlt {
+
+struct ChainRunShared {
+    std::mutex mu;
+    std::vector<double> film;              // summed device films
+    std::vector<KindTotals> kinds;         // summed over the whole render
+    std::vector<std::string> kind_names;
+    unsigned long long mutations = 0, rays = 0;
+    unsigned longest_run = 0;
+    long long chains_total = 0;
+    int bytes_per_chain = 0, population = 0;
+    double build_seconds = 0;
+    bool build_cached = true;
+    std::chrono::steady_clock::time_point start;
+    unsigned long long budget = 0;         // path evaluations allowed (0: until time/interrupt)
+    std::atomic<unsigned long long> spent{0};
+    double progress = 0;
+
+    double elapsed() const;
+    bool out_of_time(const RenderSettings& st) const;
+    void merge_kinds(const std::vector<KindTotals>& k);
+};
+
+// Runs body(device_index, device) on one thread per device; returns the first error.
+std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh,
+                           const std::function<void(int, Device&)>& body);
+
+// JSON for per-kind totals ("kinds": [...]).
+std::string kinds_json(const std::vector<std::string>& names, const std::vector<KindTotals>& k);
+std::string kinds_summary(const std::vector<std::string>& names, const std::vector<KindTotals>& k);
+
+// PMC mixture adaptation (exposed for tests).
+std::vector<double> adapt_weights(const std::vector<double>& w, const std::vector<KindTotals>& k, double rate,
+                                  double floor);
+
+RenderStats render_pssmlt(RenderContext& ctx, Film& film);
+RenderStats render_pmc(RenderContext& ctx, Film& film);
+
+}  // namespace mlt

@@ -1,0 +1,188 @@
+// pmc.cpp: population Monte Carlo energy redistribution path tracing
+// (Cline et al. 2005 ERPT; Lai et al. 2007 PMC-ERPT; Douc et al. 2007 for the
+// adaptive mixture). See docs/pmc.md for the unbiasedness argument.
+//
+// Generation g: N seed paths u_i by path tracing (stratified over the image),
+// energy e_i = npix F(u_i) / N. The host starts n_i = floor(e_i / e_d + xi)
+// chains at u_i (E[n_i] = e_i / e_d: weak seeds die, strong ones fork); each
+// chain makes L mutations that preserve F and deposits e_d/L * h C/F after each
+// (expected-value splats). Averaged over seeds this equals the path tracer's
+// expectation, so every generation is an unbiased image and their mean is too.
+// Between generations the host re-weights the mutation kinds from what it read
+// back (acceptance, capped expected squared image-plane jump), with a floor.
+#include <algorithm>
+#include <random>
+
+#include "chain_render.h"
+#include "resample.h"
+
+namespace mlt {
+
+// Next generation's weights: blend of the old weights and the kinds' efficiency
+// (expected squared image-plane jump per proposal, capped), with a floor.
+std::vector<double> adapt_weights(const std::vector<double>& w, const std::vector<KindTotals>& k, double rate,
+                                  double floor) {
+    std::vector<double> score(w.size(), 0.0);
+    double total = 0;
+    for (size_t i = 0; i < w.size() && i < k.size(); ++i) {
+        score[i] = k[i].proposed > 0 ? k[i].sum_jump2 / k[i].proposed : 0.0;
+        total += score[i];
+    }
+    std::vector<double> out(w.size());
+    double sum = 0;
+    for (size_t i = 0; i < w.size(); ++i) {
+        // A kind that was not tried keeps its weight.
+        double target = (total > 0 && i < k.size() && k[i].proposed > 0) ? score[i] / total : w[i];
+        out[i] = (1 - rate) * w[i] + rate * target;
+        sum += out[i];
+    }
+    for (double& x : out) x /= sum;
+    // Floor: raise small weights to `floor` and scale the others down to keep the sum 1.
+    for (int iter = 0; iter < 4; ++iter) {
+        double deficit = 0, rest = 0;
+        for (double x : out) (x < floor ? deficit += floor - x : rest += x);
+        if (deficit <= 0) break;
+        for (double& x : out) x = x < floor ? floor : x * (1 - deficit / rest);
+    }
+    return out;
+}
+
+RenderStats render_pmc(RenderContext& ctx, Film& film) {
+    const RenderSettings& st = ctx.settings;
+    const Scene& scene = ctx.scene;
+    size_t npix = (size_t)scene.camera.width * scene.camera.height;
+    if (st.chain_length < 1) throw InputError("--chain-length must be at least 1");
+    if (!(st.weight_floor >= 0 && st.weight_floor * MAX_KINDS < 1)) throw InputError("--weight-floor must be in [0, 1/8)");
+    ChainRunShared sh;
+    sh.film.assign(npix * 3, 0.0);
+    sh.start = std::chrono::steady_clock::now();
+    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
+    MutationMixture mix0 = default_mixture(st);
+    for (auto& k : mix0.kinds) sh.kind_names.push_back(k.name);
+    double generations = 0;
+    std::vector<std::vector<double>> weight_history;  // device 0's
+    std::vector<long long> chains_history;
+    std::vector<double> ed_history;
+    bool any_energy = false;
+
+    std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
+        int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
+        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims);
+        BuildStats bs;
+        ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
+            sh.build_cached &= bs.from_cache;
+            sh.bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp.dims());
+            sh.population += n;
+        }
+        MutationMixture mix = mix0;
+        std::mt19937 rng(st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1));
+        int nseed = (int)npix;  // one seed path per pixel and generation
+        std::vector<double> local(npix * 3, 0.0);
+        double last_gen = 0;
+        for (unsigned g = 0;; ++g) {
+            // Stop between generations; leave a generation out that would overrun the time limit.
+            if (sh.out_of_time(st)) break;
+            if (st.time_limit > 0 && g > 0 && sh.elapsed() + 0.5 * last_gen > st.time_limit) break;
+            auto t0 = std::chrono::steady_clock::now();
+            unsigned key = (unsigned)rng();
+            std::vector<float> f = cp.bootstrap(key, 0, nseed);
+            sh.spent += nseed;
+            std::vector<double> e(nseed);
+            double total = 0;
+            for (int i = 0; i < nseed; ++i) total += e[i] = (double)npix * f[i] / nseed;
+            double ed = st.energy_quantum > 0 ? st.energy_quantum : total / n;
+            std::vector<unsigned> list = total > 0 ? chains_from_energy(e, ed, rng) : std::vector<unsigned>();
+            // Random order: an interrupted generation is then an unbiased fraction of it.
+            std::shuffle(list.begin(), list.end(), rng);
+            cp.set_mixture(mix);
+            double done = 0;
+            unsigned long long muts = 0;
+            bool cut = false;
+            for (size_t b0 = 0; b0 < list.size() && !cut; b0 += n) {
+                std::vector<unsigned> batch(list.begin() + b0, list.begin() + std::min(list.size(), b0 + n));
+                int m = (int)batch.size();
+                cp.seed(batch, key, (unsigned)rng());
+                for (int l = 0; l < st.chain_length; ++l) {
+                    cp.step(m, (float)(ed / st.chain_length));
+                    sh.spent += m;
+                    muts += m;
+                    if (interrupt_flag().load()) { cut = true; break; }
+                }
+                dev.finish();
+                done += cut ? 0.0 : (double)m;
+            }
+            auto kinds = cp.flush(local);
+            double frac = list.empty() ? 1.0 : done / list.size();
+            {
+                std::lock_guard<std::mutex> lk(sh.mu);
+                for (size_t i = 0; i < local.size(); ++i) sh.film[i] += local[i];
+                sh.merge_kinds(kinds);
+                sh.mutations += muts;
+                sh.chains_total += (long long)list.size();
+                generations += frac;
+                any_energy |= total > 0;
+                if (di == 0) {
+                    weight_history.push_back(mix.weights);
+                    chains_history.push_back((long long)list.size());
+                    ed_history.push_back(ed);
+                }
+            }
+            std::fill(local.begin(), local.end(), 0.0);
+            mix.weights = adapt_weights(mix.weights, kinds, st.adapt_rate, st.weight_floor);
+            last_gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            if (cut) break;
+        }
+        unsigned lr = cp.longest_rejection_run();
+        std::lock_guard<std::mutex> lk(sh.mu);
+        sh.rays += cp.rays();
+        sh.longest_run = std::max(sh.longest_run, lr);
+    });
+    if (err.empty() && generations > 0 && !any_energy)
+        err = "pmc: no seed path carried light to the camera in any generation (no light reaches the view)";
+
+    film.sum = sh.film;
+    film.scale = generations > 0 ? 1.0 / generations : 0.0;
+    RenderStats rs;
+    rs.integrator = "pmc";
+    rs.seconds = sh.elapsed();
+    rs.samples = sh.mutations;
+    rs.rays = sh.rays;
+    rs.build_seconds = sh.build_seconds;
+    rs.build_cached = sh.build_cached;
+    rs.interrupted = interrupt_flag().load();
+    rs.error = err;
+    std::ostringstream o;
+    o << "  \"generations\": " << generations << ",\n  \"chains\": " << sh.population
+      << ",\n  \"bytes_per_chain\": " << sh.bytes_per_chain << ",\n  \"chain_length\": " << st.chain_length
+      << ",\n  \"mutations\": " << sh.mutations
+      << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
+      << ",\n  \"longest_rejection_run\": " << sh.longest_run << ",\n  \"chains_per_generation\": [";
+    for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
+    o << "],\n  \"energy_quantum_per_generation\": [";
+    for (size_t g = 0; g < ed_history.size(); ++g) o << (g ? ", " : "") << ed_history[g];
+    o << "],\n  \"weights_per_generation\": [";
+    for (size_t g = 0; g < weight_history.size(); ++g) {
+        o << (g ? ", " : "") << "[";
+        for (size_t k = 0; k < weight_history[g].size(); ++k) o << (k ? ", " : "") << weight_history[g][k];
+        o << "]";
+    }
+    o << "],\n" << kinds_json(sh.kind_names, sh.kinds);
+    rs.extra_json = o.str();
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "pmc: %.2f generations, %d chains x %d bytes, %lld chains started, longest rejection run %u\n",
+                  generations, sh.population, sh.bytes_per_chain, sh.chains_total, sh.longest_run);
+    std::string w = "  final weights:";
+    if (!weight_history.empty())
+        for (size_t k = 0; k < sh.kind_names.size(); ++k) {
+            char b2[96];
+            std::snprintf(b2, sizeof b2, " %s %.3f", sh.kind_names[k].c_str(), weight_history.back()[k]);
+            w += b2;
+        }
+    rs.extra_text = buf + kinds_summary(sh.kind_names, sh.kinds) + w + "\n";
+    return rs;
+}
+
+}  // namespace mlt

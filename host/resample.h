@@ -1,0 +1,20 @@
+// resample.h: the host side of population Monte Carlo: choosing chain starts.
+#pragma once
+#include <cstdint>
+#include <random>
+#include <vector>
+
+namespace mlt {
+
+// Systematic (stratified) resampling: n indices into f drawn in proportion to
+// f with one uniform offset, so index i is chosen floor(n f_i / sum) or one more
+// times (Kitagawa 1996). Input order is kept, so seeds stratified over the image
+// stay stratified. Returns empty if sum(f) == 0.
+std::vector<unsigned> resample_systematic(const std::vector<float>& f, int n, std::mt19937& rng);
+
+// Energy quanta (Cline et al. 2005, ERPT; Lai et al. 2007): seed i with energy
+// e_i starts floor(e_i / e_d + xi_i) chains, xi_i uniform, so E[count] = e_i / e_d
+// exactly. Returns the seed index once per chain.
+std::vector<unsigned> chains_from_energy(const std::vector<double>& energy, double e_d, std::mt19937& rng);
+
+}  // namespace mlt

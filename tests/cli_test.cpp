@@ -1,0 +1,272 @@
+// The mlt executable: exit codes, one-line errors, image output, time limit and
+// Ctrl-C. Runs the built binary as a child process with the test caches.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "common.h"
+#include "film.h"
+
+extern char** environ;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::string kMlt = std::string(MLT_BINARY_DIR) + "/mlt";
+const std::string kCacheEnv[2] = {std::string("MLT_CACHE_DIR=") + MLT_BINARY_DIR + "/cl-cache",
+                                  std::string("POCL_CACHE_DIR=") + MLT_BINARY_DIR + "/pocl-cache"};
+
+std::string quote(const std::string& s) {
+    std::string r = "'";
+    for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
+    return r + "'";
+}
+
+std::string read_all(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+std::vector<std::string> lines(const std::string& s) {
+    std::vector<std::string> r;
+    std::string cur;
+    for (char c : s) {
+        if (c == '\n') { r.push_back(cur); cur.clear(); }
+        else cur += c;
+    }
+    if (!cur.empty()) r.push_back(cur);
+    return r;
+}
+
+bool exists(const std::string& path) { return std::ifstream(path).good(); }
+
+struct Result {
+    int rc = -1;          // exit status, or 128 + signal
+    std::string out, err;
+    double seconds = 0;
+};
+
+int decode_status(int st) {
+    if (st == -1) return -1;
+    if (WIFEXITED(st)) return WEXITSTATUS(st);
+    if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+    return -1;
+}
+
+// Runs `mlt ARGS` through the shell with stdout/stderr captured in tmp files named after `tag`;
+// killed after `limit_s` (rc 124/137) so a run that ignores its stop condition fails instead of hanging.
+Result run_mlt(const std::string& tag, const std::string& args, int limit_s = 60) {
+    mlt_test::ensure_tmp_dir();
+    std::string out = mlt_test::tmp_path("cli_" + tag + ".stdout"), err = mlt_test::tmp_path("cli_" + tag + ".stderr");
+    std::string cmd = "timeout -k 5 " + std::to_string(limit_s) + " env " + quote(kCacheEnv[0]) + " " + quote(kCacheEnv[1]) + " " + quote(kMlt) + " " + args + " >" +
+                      quote(out) + " 2>" + quote(err);
+    Result r;
+    auto t0 = Clock::now();
+    r.rc = decode_status(std::system(cmd.c_str()));
+    r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+    r.out = read_all(out);
+    r.err = read_all(err);
+    return r;
+}
+
+std::string cornell() { return quote(mlt_test::scene_path("cornell.gltf")); }
+
+std::string fresh_output(const std::string& name) {
+    mlt_test::ensure_tmp_dir();
+    std::string p = mlt_test::tmp_path(name);
+    std::remove(p.c_str());
+    return p;
+}
+
+// stderr is exactly one line, "mlt: error: ..." naming every `parts` string.
+void expect_one_line_error(const Result& r, std::initializer_list<std::string> parts) {
+    EXPECT_NE(r.rc, 0);
+    EXPECT_LT(r.rc, 128) << "killed by a signal";
+    auto ls = lines(r.err);
+    ASSERT_EQ(ls.size(), 1u) << "stderr:\n" << r.err;
+    EXPECT_EQ(ls[0].rfind("mlt: error: ", 0), 0u) << ls[0];
+    for (const auto& p : parts) EXPECT_NE(ls[0].find(p), std::string::npos) << "'" << p << "' not in: " << ls[0];
+}
+
+void expect_png(const std::string& path, int w, int h) {
+    ASSERT_TRUE(exists(path)) << path;
+    int iw = 0, ih = 0;
+    std::vector<float> img = mlt::read_image(path, &iw, &ih);
+    EXPECT_EQ(iw, w);
+    EXPECT_EQ(ih, h);
+    ASSERT_EQ(img.size(), (size_t)3 * w * h);
+    EXPECT_TRUE(mlt_test::all_finite(img));
+    EXPECT_GT(mlt_test::mean_luminance(img), 0.0) << "the Cornell box rendered black";
+}
+
+}  // namespace
+
+TEST(Cli, MissingSceneIsOneLineError) {
+    std::string scene = mlt_test::tmp_path("missing.gltf");
+    std::remove(scene.c_str());
+    std::string png = fresh_output("cli_missing.png");
+    Result r = run_mlt("missing", "render " + quote(scene) + " -o " + quote(png) + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    expect_one_line_error(r, {scene, "cannot open"});
+    EXPECT_FALSE(exists(png));
+}
+
+TEST(Cli, MalformedSceneIsOneLineError) {
+    mlt_test::ensure_tmp_dir();
+    std::string scene = mlt_test::tmp_path("cli_malformed.gltf");
+    std::ofstream(scene) << "{\"asset\":{\"version\":\"2.0\"},\n\"nodes\":[{\"mesh\":0,]\n";
+    std::string png = fresh_output("cli_malformed.png");
+    Result r = run_mlt("malformed", "render " + quote(scene) + " -o " + quote(png) + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    expect_one_line_error(r, {scene, "not a valid glTF"});
+    EXPECT_FALSE(exists(png));
+}
+
+TEST(Cli, UnknownOptionExits2) {
+    Result r = run_mlt("unknown", "render " + cornell() + " --no-such-option");
+    EXPECT_EQ(r.rc, 2);
+    EXPECT_NE(r.err.find("unknown option --no-such-option"), std::string::npos) << r.err;
+    Result v = run_mlt("badvalue", "render " + cornell() + " --spp lots");
+    EXPECT_EQ(v.rc, 2);
+    EXPECT_NE(v.err.find("--spp"), std::string::npos) << v.err;
+}
+
+TEST(Cli, BogusIntegratorFails) {
+    std::string png = fresh_output("cli_bogus.png");
+    Result r = run_mlt("bogus", "render " + cornell() + " --integrator bogus -o " + quote(png) + " --quiet");
+    EXPECT_NE(r.rc, 0);
+    EXPECT_LT(r.rc, 128) << "killed by a signal";
+    EXPECT_EQ(r.err.rfind("mlt: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find("'bogus'"), std::string::npos) << r.err;
+    EXPECT_FALSE(exists(png));
+}
+
+TEST(Cli, DevicesListsAtLeastOne) {
+    Result r = run_mlt("devices", "devices");
+    EXPECT_EQ(r.rc, 0) << r.err;
+    auto ls = lines(r.out);
+    ASSERT_GE(ls.size(), 1u);
+    EXPECT_EQ(ls[0].rfind("0: ", 0), 0u) << ls[0];
+}
+
+TEST(Cli, RenderWritesPng) {
+    std::string png = fresh_output("cli_render.png");
+    Result r = run_mlt("render", "render " + cornell() + " --width 32 --height 32 --spp 2 -o " + quote(png) + " --quiet");
+    ASSERT_EQ(r.rc, 0) << r.err;
+    expect_png(png, 32, 32);
+    EXPECT_NE(r.out.find("pt: "), std::string::npos) << "summary on stdout: " << r.out;
+    EXPECT_EQ(r.err.find("error"), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+}
+
+TEST(Cli, TimeLimitStopsAndWrites) {
+    std::string png = fresh_output("cli_time.png");
+    // 1e8 spp would take hours; --time 1 must stop it.
+    Result r = run_mlt("time", "render " + cornell() + " --width 32 --height 32 --spp 100000000 --time 1 -o " + quote(png) + " --quiet", 30);
+    ASSERT_EQ(r.rc, 0) << r.err;
+    EXPECT_LT(r.seconds, 20.0) << "--time 1 was not honoured";
+    expect_png(png, 32, 32);
+}
+
+TEST(Cli, SigintStopsAndWritesImage) {
+    // Warm the program cache first so the signal lands while rendering, not while compiling.
+    std::string warm = fresh_output("cli_sigint_warm.png");
+    ASSERT_EQ(run_mlt("sigint_warm", "render " + cornell() + " --width 32 --height 32 --spp 1 -o " + quote(warm) + " --quiet").rc, 0);
+
+    std::string png = fresh_output("cli_sigint.png");
+    std::string out = mlt_test::tmp_path("cli_sigint.stdout"), err = mlt_test::tmp_path("cli_sigint.stderr");
+    // Everything the child needs is prepared before fork (no allocation after it).
+    std::vector<std::string> args = {kMlt, "render", mlt_test::scene_path("cornell.gltf"), "--width", "32", "--height", "32",
+                                     "--spp", "10000000", "-o", png, "--quiet"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(&a[0]);
+    argv.push_back(nullptr);
+    std::vector<std::string> env_store;
+    for (char** e = environ; *e; ++e) {
+        std::string v = *e;
+        if (v.rfind("MLT_CACHE_DIR=", 0) != 0 && v.rfind("POCL_CACHE_DIR=", 0) != 0) env_store.push_back(v);
+    }
+    env_store.push_back(kCacheEnv[0]);
+    env_store.push_back(kCacheEnv[1]);
+    std::vector<char*> envp;
+    for (auto& e : env_store) envp.push_back(&e[0]);
+    envp.push_back(nullptr);
+    int fo = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    int fe = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ASSERT_GE(fo, 0);
+    ASSERT_GE(fe, 0);
+    pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+        dup2(fo, 1);
+        dup2(fe, 2);
+        execve(kMlt.c_str(), argv.data(), envp.data());
+        _exit(127);
+    }
+    close(fo);
+    close(fe);
+
+    auto wait_for = [&](double secs, int* status) {
+        auto t0 = Clock::now();
+        while (std::chrono::duration<double>(Clock::now() - t0).count() < secs) {
+            if (waitpid(pid, status, WNOHANG) == pid) return true;
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        }
+        return false;
+    };
+    // Wait for the scene line (printed just before rendering starts), then let it render ~2 s.
+    int status = 0;
+    bool exited = false;
+    auto t0 = Clock::now();
+    while (read_all(err).find(" triangles, ") == std::string::npos && !exited &&
+           std::chrono::duration<double>(Clock::now() - t0).count() < 20.0)
+        exited = wait_for(0.05, &status);
+    ASSERT_FALSE(exited) << "mlt exited before rendering: " << read_all(err);
+    exited = wait_for(2.0, &status);
+    ASSERT_FALSE(exited) << "mlt finished 1e7 spp before the signal (rc " << decode_status(status) << ")";
+    ASSERT_EQ(kill(pid, SIGINT), 0);
+    auto t1 = Clock::now();
+    exited = wait_for(15.0, &status);
+    if (!exited) {
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        FAIL() << "mlt did not stop within 15 s of SIGINT";
+    }
+    double stop_s = std::chrono::duration<double>(Clock::now() - t1).count();
+    EXPECT_EQ(decode_status(status), 0) << read_all(err);
+    EXPECT_LT(stop_s, 10.0);
+    EXPECT_NE(read_all(out).find("interrupted"), std::string::npos) << "summary: " << read_all(out);
+    EXPECT_NE(read_all(err).find("wrote "), std::string::npos) << read_all(err);
+    expect_png(png, 32, 32);
+}
+
+TEST(Cli, UnknownOutputExtensionIsOneLineError) {
+    std::string xyz = fresh_output("cli_out.xyz");
+    Result r = run_mlt("xyz", "render " + cornell() + " --width 8 --height 8 --spp 1 -o " + quote(xyz) + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    // stderr also carries the scene summary line; exactly one error line, naming the file and the format
+    int errors = 0;
+    for (const auto& l : lines(r.err)) {
+        if (l.rfind("mlt: error: ", 0) != 0) continue;
+        ++errors;
+        EXPECT_NE(l.find(xyz), std::string::npos) << l;
+        EXPECT_NE(l.find(".xyz"), std::string::npos) << l;
+        EXPECT_NE(l.find("unknown image format"), std::string::npos) << l;
+    }
+    EXPECT_EQ(errors, 1) << r.err;
+    EXPECT_FALSE(exists(xyz));
+}
