@@ -66,12 +66,14 @@ size_t ChainPipeline::bytes_per_chain(int dims) {
     return 2 * sizeof(float) * dims + sizeof(ChainState) + sizeof(Proposal) + 2 * sizeof(SplatRecord) + sizeof(unsigned);
 }
 
-int ChainPipeline::default_chains(const DeviceInfo& d, int dims) {
-    // Enough work items to fill the device (a few thousand per compute unit on
-    // GPUs, fewer on CPUs), capped by a quarter of device memory.
+int ChainPipeline::default_chains(const DeviceInfo& d, int dims, size_t npix) {
+    // Enough work items to fill the device (8192 per CPU compute unit, 4096 per
+    // GPU compute unit, at least 16384), capped by a quarter of device memory and
+    // by a quarter of the pixel count, so that small images still get long chains.
     bool gpu = (d.type & CL_DEVICE_TYPE_GPU) != 0;
     double n = (double)d.compute_units * (gpu ? 4096 : 8192);
     n = std::clamp(n, 16384.0, 1048576.0);
+    n = std::min(n, std::max(1024.0, (double)npix / 4));
     double mem_cap = (double)std::min<cl_ulong>(d.global_mem / 4, d.max_alloc) / bytes_per_chain(dims);
     return (int)std::max(1024.0, std::min(n, mem_cap));
 }

@@ -39,7 +39,7 @@ public:
     // n_chains: population size; dims from max_depth.
     ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, int n_chains,
                   BuildStats* build);
-    static int default_chains(const DeviceInfo& d, int dims);
+    static int default_chains(const DeviceInfo& d, int dims, size_t npix);
     static size_t bytes_per_chain(int dims);
 
     int chains() const { return n_; }

@@ -42,11 +42,12 @@ static const char* kUsage =
     "  --quiet               no progress bar\n"
     "\n"
     "Markov-chain options (pssmlt, pmc):\n"
-    "  --chains N            population size [from the device: 8192 per CPU compute unit, 4096 per GPU one]\n"
+    "  --chains N            population size [8192 per CPU / 4096 per GPU compute unit, <= pixels/4]\n"
     "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [4 per chain, at least 65536]\n"
     "  --large-step P        large-step probability (pssmlt), initial large-step weight (pmc) [0.3, Kelemen 2002]\n"
     "  --small-steps LIST    Kelemen small-step kinds as lo:hi,... [1/4096:1/256,1/1024:1/64,1/64:1/8]\n"
-    "  --chain-length L      pmc: mutations per chain [64; Cline 2005 uses ~100]\n"
+    "  --chain-length L      pmc: mutations per chain [32; Cline 2005 uses ~100]\n"
+    "  --seeds-per-chain S   pmc: seed paths per generation per chain of the population [8]\n"
     "  --energy-quantum E    pmc: energy per chain e_d [0: total seed energy / population]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
     "  --adapt-rate R        pmc: blend of new weights per generation [0.5]\n"
@@ -100,6 +101,16 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             st.features = next();
             if (st.features != "generic" && st.features != "scene") usage_error("--features expects generic or scene");
         } else if (a == "--stats") st.stats_json = next();
+        else if (a == "--chains") st.chains = (int)parse_number(a, next(), 1, 1 << 26);
+        else if (a == "--bootstrap") st.bootstrap = (int)parse_number(a, next(), 1, 1 << 30);
+        else if (a == "--large-step") st.large_step = parse_number(a, next(), 0, 1);
+        else if (a == "--small-steps") st.small_steps = next();
+        else if (a == "--chain-length") st.chain_length = (int)parse_number(a, next(), 1, 1 << 20);
+        else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_number(a, next(), 1, 1 << 20);
+        else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);
+        else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
+        else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
+        else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
         else if (a == "--quiet") st.progress = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);

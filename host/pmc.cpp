@@ -52,6 +52,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     const Scene& scene = ctx.scene;
     size_t npix = (size_t)scene.camera.width * scene.camera.height;
     if (st.chain_length < 1) throw InputError("--chain-length must be at least 1");
+    if (st.seeds_per_chain < 1) throw InputError("--seeds-per-chain must be at least 1");
     if (!(st.weight_floor >= 0 && st.weight_floor * MAX_KINDS < 1)) throw InputError("--weight-floor must be in [0, 1/8)");
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
@@ -67,7 +68,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
-        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims);
+        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
         BuildStats bs;
         ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
         {
@@ -79,7 +80,11 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         }
         MutationMixture mix = mix0;
         std::mt19937 rng(st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1));
-        int nseed = (int)npix;  // one seed path per pixel and generation
+        // Seeds per generation: enough that energy quanta give ~one chain per
+        // `seeds_per_chain` seeds, so the population fills the device.
+        // Rounded up to whole passes over the pixels (uniform film density).
+        long long want = std::min<long long>((long long)st.seeds_per_chain * n, 1 << 26);
+        int nseed = (int)(((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
         std::vector<double> local(npix * 3, 0.0);
         double last_gen = 0;
         for (unsigned g = 0;; ++g) {

@@ -31,12 +31,14 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
-        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims);
+        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
         BuildStats bs;
         ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
         unsigned key = st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1);
         std::mt19937 rng(key);
-        int nboot = st.bootstrap > 0 ? st.bootstrap : std::max(1 << 16, 4 * n);
+        // Whole passes over the pixels, so the stratified film density is uniform.
+        long long want = st.bootstrap > 0 ? st.bootstrap : std::max(1 << 16, 4 * n);
+        int nboot = (int)(((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
         std::vector<float> f = cp.bootstrap(key, 0, nboot);
         double sum = 0;
         for (float x : f) sum += x;
@@ -71,9 +73,11 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             pending = 0;
             last = std::chrono::steady_clock::now();
         };
+        int queued = 0;
         while (!sh.out_of_time(st)) {
             cp.step(n, 1.0f);
-            dev.finish();
+            // Keep a few steps in flight; waiting lets stop requests through.
+            if (++queued >= 4) { dev.finish(); queued = 0; }
             mine += n;
             pending += n;
             sh.spent += n;

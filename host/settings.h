@@ -24,12 +24,15 @@ struct RenderSettings {
 
     // Markov chains (pssmlt, pmc). Defaults from the literature: large-step
     // probability 0.3 and small steps 1/1024..1/64 (Kelemen et al. 2002);
-    // ERPT chains of ~100 mutations (Cline et al. 2005 use 100) -- 64 here.
+    // ERPT chains of ~100 mutations in Cline et al. 2005; 32 here, with 8 seed
+    // paths per chain, so a fifth of the work draws new seeds (the image mean
+    // converges like a path tracer's over the seeds).
     int chains = 0;                    // population size (0: from the device)
     int bootstrap = 0;                 // bootstrap samples (0: 4 per chain, at least 2^16)
     double large_step = 0.3;           // PSSMLT large-step probability; PMC initial weight
     std::string small_steps = "0.000244140625:0.00390625,0.0009765625:0.015625,0.015625:0.125";  // lo:hi,...
-    int chain_length = 64;             // PMC: mutations per chain (L)
+    int chain_length = 32;             // PMC: mutations per chain (L)
+    int seeds_per_chain = 8;           // PMC: seed paths per generation = this x population
     double energy_quantum = 0;         // PMC: e_d (0: chosen so the population fills the device)
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
     double adapt_rate = 0.5;           // PMC: blend of old and new weights per generation

@@ -6,7 +6,9 @@
 #include "shared/mutation.h"
 
 /* The primary sample of seed/bootstrap sample j: film coordinates stratified
- * over the pixels (j mod W*H), every other dimension hashed. */
+ * over the pixels (j mod W*H), every other dimension hashed. Callers draw a
+ * whole multiple of W*H samples, so every pixel gets the same number and the
+ * film density stays uniform. */
 static inline float seed_u(uint key, uint j, int d, int w, int h) {
     float r = hash_uniform(key, j, (uint)d);
     uint pix = j % (uint)(w * h);

@@ -45,7 +45,9 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
     EXPECT_NEAR(mean, expected, 5.0 * sd / std::sqrt(n / 3.0) + 1e-4 * expected);
     // Each pixel within 6 pixel standard deviations, and the spread itself small.
     EXPECT_LT(worst, 6.0 * sd + 1e-4 * expected);
-    EXPECT_LT(sd, 0.1 * expected) << "the estimator is much noisier than it should be at this spp";
+    // Chains revisit pixels in correlated runs, so their pixel spread is larger
+    // than the path tracer's at equal samples; bound it loosely for them.
+    EXPECT_LT(sd, (integrator == "pt" ? 0.1 : 0.3) * expected) << "much noisier than expected at this budget";
 }
 
 TEST(Furnace, PathTracerHalfAlbedo) { check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pt"); }
@@ -54,5 +56,12 @@ TEST(Furnace, PathTracerHighAlbedo) {
     // rho = 0.9: paths of ~10 bounces matter; Russian roulette must stay unbiased.
     check_furnace(furnace_scene(0.9, 0.5), 0.5 / (1 - 0.9), 256, 256, "pt");
 }
+
+// The Markov chains must give the same analytic answer: PSSMLT through b and the
+// mutation count, PMC-ERPT through energy quanta.
+TEST(Furnace, Pssmlt) { check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pssmlt"); }
+TEST(Furnace, Pmc) { check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pmc"); }
+TEST(Furnace, PssmltHighAlbedo) { check_furnace(furnace_scene(0.9, 0.5), 5.0, 256, 256, "pssmlt"); }
+TEST(Furnace, PmcHighAlbedo) { check_furnace(furnace_scene(0.9, 0.5), 5.0, 256, 256, "pmc"); }
 
 }  // namespace
