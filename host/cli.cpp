@@ -11,6 +11,7 @@
 #include "bvh.h"
 #include "device.h"
 #include "film.h"
+#include "metrics.h"
 #include "render.h"
 #include "scene.h"
 #include "settings.h"
@@ -24,6 +25,7 @@ using namespace mlt;
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
     "       mlt devices                        list OpenCL devices\n"
+    "       mlt compare IMAGE REFERENCE        relMSE, RMSE, MAPE and mean luminance against a reference\n"
     "\n"
     "render options:\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
@@ -77,6 +79,20 @@ static int cmd_devices() {
     return 0;
 }
 
+static int cmd_compare(int argc, char** argv) {
+    if (argc != 4) usage_error("compare needs IMAGE and REFERENCE");
+    int w1, h1, w2, h2;
+    auto a = read_image(argv[2], &w1, &h1);
+    auto b = read_image(argv[3], &w2, &h2);
+    if (w1 != w2 || h1 != h2)
+        throw InputError(std::string(argv[2]) + " is " + std::to_string(w1) + "x" + std::to_string(h1) + " but " + argv[3] +
+                         " is " + std::to_string(w2) + "x" + std::to_string(h2));
+    ImageError e = image_error(a, b);
+    std::printf("relMSE %.6g  RMSE %.6g  MAPE %.6g  mean luminance %.6g vs %.6g (%+.3f%%)\n", e.rel_mse, e.rmse, e.mape,
+                e.mean_lum, e.ref_mean_lum, 100.0 * (e.mean_lum / e.ref_mean_lum - 1.0));
+    return 0;
+}
+
 static RenderSettings parse_render(int argc, char** argv, int first) {
     RenderSettings st;
     for (int i = first; i < argc; ++i) {
@@ -125,7 +141,9 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
 }
 
 static int cmd_render(const RenderSettings& st) {
-    make_filter(st.filter);  // validate before the long part
+    // Validate what can be checked before the long part.
+    make_filter(st.filter);
+    check_image_format(st.output);
     if (st.integrator != "pt" && st.integrator != "pssmlt" && st.integrator != "pmc")
         throw InputError("--integrator '" + st.integrator + "': expected pt, pssmlt or pmc");
     LoadOptions lo;
@@ -178,6 +196,7 @@ int main(int argc, char** argv) {
     try {
         std::string cmd = argc > 1 ? argv[1] : "render";
         if (cmd == "devices") return cmd_devices();
+        if (cmd == "compare") return cmd_compare(argc, argv);
         if (cmd == "-h" || cmd == "--help") { std::fputs(kUsage, stdout); return 0; }
         if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
         return cmd_render(parse_render(argc, argv, 1));
@@ -185,6 +204,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "mlt: error: %s\n", e.what());
     } catch (const DeviceError& e) {
         std::fprintf(stderr, "mlt: device error: %s\n", e.what());
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "mlt: error: out of host memory (the scene or image is too large)\n");
     } catch (const std::exception& e) {
         std::fprintf(stderr, "mlt: error: %s\n", e.what());
     }

@@ -37,11 +37,20 @@ static float linear_to_srgb(float c) {
     return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
 }
 
-void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+static bool is_hdr_ext(const std::string& e) { return e == "exr" || e == "hdr" || e == "pfm"; }
+static bool is_ldr_ext(const std::string& e) {
+    return e == "png" || e == "jpg" || e == "jpeg" || e == "tif" || e == "tiff" || e == "bmp";
+}
+
+void check_image_format(const std::string& path) {
     std::string ext = lower_ext(path);
-    bool hdr = ext == "exr" || ext == "hdr" || ext == "pfm";
-    bool ldr = ext == "png" || ext == "jpg" || ext == "jpeg" || ext == "tif" || ext == "tiff" || ext == "bmp";
-    if (!hdr && !ldr) throw InputError(path + ": unknown image format '." + ext + "' (use .exr, .png, .jpg, .hdr, .pfm)");
+    if (!is_hdr_ext(ext) && !is_ldr_ext(ext))
+        throw InputError(path + ": unknown image format '." + ext + "' (use .exr, .png, .jpg, .hdr, .pfm)");
+}
+
+void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+    check_image_format(path);
+    bool hdr = is_hdr_ext(lower_ext(path));
     auto out = OIIO::ImageOutput::create(path);
     if (!out) throw InputError(path + ": OpenImageIO cannot write this format: " + OIIO::geterror());
     if (hdr) {

@@ -21,6 +21,8 @@ struct Film {
 // extension: .exr (half/float linear), .png/.jpg (8-bit sRGB), .hdr, .pfm.
 // Throws InputError on an unknown extension or a write failure.
 void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb);
+// Throws InputError unless `path` names a format write_image supports.
+void check_image_format(const std::string& path);
 // Reads an image as linear rgb (for references). Throws InputError.
 std::vector<float> read_image(const std::string& path, int* width, int* height);
 

@@ -38,7 +38,10 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         std::mt19937 rng(key);
         // Whole passes over the pixels, so the stratified film density is uniform.
         long long want = st.bootstrap > 0 ? st.bootstrap : std::max(1 << 16, 4 * n);
-        int nboot = (int)(((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
+        // A small sample budget leaves at least half of it to the chains.
+        if (sh.budget && st.bootstrap <= 0)
+            want = std::min<long long>(want, (long long)(sh.budget / (2 * ctx.devices.size())));
+        int nboot = (int)std::max<long long>(npix, ((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
         std::vector<float> f = cp.bootstrap(key, 0, nboot);
         double sum = 0;
         for (float x : f) sum += x;

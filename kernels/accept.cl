@@ -10,9 +10,9 @@ __kernel void accept(const __global MutationParams* params, __global float* u, c
     __local uint l_prop[MAX_KINDS], l_acc[MAX_KINDS], l_zero[MAX_KINDS];
     __local float l_a[MAX_KINDS], l_j2[MAX_KINDS], l_f[MAX_KINDS], l_j[MAX_KINDS];
     int i = get_global_id(0), lid = get_local_id(0);
-    if (lid < MAX_KINDS) {
-        l_prop[lid] = l_acc[lid] = l_zero[lid] = 0u;
-        l_a[lid] = l_j2[lid] = l_f[lid] = l_j[lid] = 0.0f;
+    for (int k = lid; k < MAX_KINDS; k += (int)get_local_size(0)) {  /* any work-group size */
+        l_prop[k] = l_acc[k] = l_zero[k] = 0u;
+        l_a[k] = l_j2[k] = l_f[k] = l_j[k] = 0.0f;
     }
     barrier(CLK_LOCAL_MEM_FENCE);
     if (i < n) {
@@ -55,14 +55,15 @@ __kernel void accept(const __global MutationParams* params, __global float* u, c
         local_add_float(&l_f[k], fp_ok ? fp : 0.0f);
     }
     barrier(CLK_LOCAL_MEM_FENCE);
-    if (lid < MAX_KINDS && l_prop[lid]) {
-        __global KindStats* ks = stats + lid;
-        atomic_add(&ks->proposed, l_prop[lid]);
-        atomic_add(&ks->accepted, l_acc[lid]);
-        atomic_add(&ks->zero_f, l_zero[lid]);
-        atomic_add_float(&ks->sum_accept, l_a[lid]);
-        atomic_add_float(&ks->sum_jump2, l_j2[lid]);
-        atomic_add_float(&ks->sum_jump, l_j[lid]);
-        atomic_add_float(&ks->sum_f_proposed, l_f[lid]);
+    for (int k = lid; k < MAX_KINDS; k += (int)get_local_size(0)) {
+        if (!l_prop[k]) continue;
+        __global KindStats* ks = stats + k;
+        atomic_add(&ks->proposed, l_prop[k]);
+        atomic_add(&ks->accepted, l_acc[k]);
+        atomic_add(&ks->zero_f, l_zero[k]);
+        atomic_add_float(&ks->sum_accept, l_a[k]);
+        atomic_add_float(&ks->sum_jump2, l_j2[k]);
+        atomic_add_float(&ks->sum_jump, l_j[k]);
+        atomic_add_float(&ks->sum_f_proposed, l_f[k]);
     }
 }

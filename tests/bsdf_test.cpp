@@ -15,6 +15,7 @@ struct Case {
     BsdfParams p;
     float cos_o;  // wo's cosine; negative = from inside a solid
 };
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
 
 BsdfParams params(float base, float metallic, float roughness, float specular, float transmission, bool thin,
                   float ior = 1.5f) {

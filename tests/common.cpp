@@ -2,6 +2,8 @@
 
 #include <filesystem>
 
+#include "metrics.h"
+
 namespace mlt_test {
 
 void ensure_tmp_dir() { std::filesystem::create_directories(std::string(MLT_BINARY_DIR) + "/test-tmp"); }
@@ -33,20 +35,9 @@ std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, ml
     return film.image();
 }
 
-double rel_mse(const std::vector<float>& x, const std::vector<float>& r) {
-    double e = 0;
-    for (size_t i = 0; i < x.size(); ++i) {
-        double d = (double)x[i] - r[i];
-        e += d * d / ((double)r[i] * r[i] + 0.01);
-    }
-    return x.empty() ? 0.0 : e / x.size();
-}
+double rel_mse(const std::vector<float>& x, const std::vector<float>& r) { return mlt::image_error(x, r).rel_mse; }
 
-double mean_luminance(const std::vector<float>& rgb) {
-    double l = 0;
-    for (size_t i = 0; i + 2 < rgb.size(); i += 3) l += 0.2126 * rgb[i] + 0.7152 * rgb[i + 1] + 0.0722 * rgb[i + 2];
-    return rgb.empty() ? 0.0 : l / (rgb.size() / 3);
-}
+double mean_luminance(const std::vector<float>& rgb) { return mlt::mean_luminance(rgb); }
 
 bool all_finite(const std::vector<float>& v) {
     for (float x : v)

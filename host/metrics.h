@@ -1,0 +1,18 @@
+// metrics.h: image error against a reference (DESIGN.md "Measuring").
+#pragma once
+#include <vector>
+
+namespace mlt {
+
+struct ImageError {
+    double rel_mse = 0;   // mean over pixels and channels of (x - r)^2 / (r^2 + 0.01)
+    double rmse = 0;      // sqrt of the mean squared error
+    double mape = 0;      // mean of |x - r| / (|r| + 0.01)
+    double mean_lum = 0, ref_mean_lum = 0;
+};
+
+// x and r: linear rgb, 3 floats per pixel, same size.
+ImageError image_error(const std::vector<float>& x, const std::vector<float>& r);
+double mean_luminance(const std::vector<float>& rgb);
+
+}  // namespace mlt

@@ -1,0 +1,39 @@
+// Several devices in one render: PoCL exposes two devices with
+// POCL_DEVICES="pthread basic"; every integrator must give the furnace answer
+// when both share the work (films and statistics merged on the host).
+#include <cstdio>
+#include <cstdlib>
+
+#include "common.h"
+
+namespace {
+
+double furnace_mean_on_two_devices(const std::string& integrator, int spp) {
+    mlt_test::ensure_tmp_dir();
+    std::string out = mlt_test::tmp_path("two_devices_" + integrator + ".exr");
+    std::string log = mlt_test::tmp_path("two_devices_" + integrator + ".log");
+    std::remove(out.c_str());
+    std::string cmd = std::string("POCL_DEVICES='pthread basic' MLT_CACHE_DIR=") + MLT_BINARY_DIR +
+                      "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR + "/pocl-cache timeout 300 " + MLT_BINARY_DIR +
+                      "/mlt render " + mlt_test::scene_path("furnace.gltf") +
+                      " --width 24 --height 24 --spp " + std::to_string(spp) + " --max-depth 64 --device all --quiet --integrator " +
+                      integrator + " -o " + out + " > " + log + " 2>&1";
+    int rc = std::system(cmd.c_str());
+    EXPECT_EQ(rc, 0) << cmd;
+    int w = 0, h = 0;
+    auto img = mlt::read_image(out, &w, &h);
+    EXPECT_EQ(w, 24);
+    double mean = 0;
+    for (float v : img) mean += v;
+    return img.empty() ? 0.0 : mean / img.size();
+}
+
+// Tolerance: 2% of L_e/(1-rho) = 2. The path tracer's image mean has a
+// standard error of ~0.3% here; PSSMLT's mean is its b (~0.4%); PMC's carries
+// the energy-quantum rounding noise, about 1/sqrt(chains started) (~0.6% at
+// 1024 spp, 3% at 128 spp, which is why it gets the larger budget).
+TEST(MultiDevice, PathTracerFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pt", 128), 2.0, 0.04); }
+TEST(MultiDevice, PssmltFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pssmlt", 128), 2.0, 0.04); }
+TEST(MultiDevice, PmcFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pmc", 1024), 2.0, 0.04); }
+
+}  // namespace
