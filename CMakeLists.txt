@@ -38,6 +38,7 @@ list(REMOVE_ITEM MLT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/host/cli.cpp)
 add_library(mlt_lib STATIC ${MLT_LIB_SOURCES} ${MLT_EMBEDDED})
 target_include_directories(mlt_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(mlt_lib PUBLIC CL_TARGET_OPENCL_VERSION=120)
+target_compile_definitions(mlt_lib PRIVATE MLT_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(mlt_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO TinyGLTF::TinyGLTF Threads::Threads)
 target_compile_options(mlt_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 

@@ -3,6 +3,7 @@
 #include <sstream>
 #include <thread>
 
+#include "error_log.h"
 #include "render.h"
 
 namespace mlt {
@@ -21,7 +22,12 @@ void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
     for (size_t i = 0; i < k.size(); ++i) kinds[i].add(k[i]);
 }
 
-std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::function<void(int, Device&)>& body) {
+std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::function<void(int, Device&)>& body,
+                           const std::function<std::vector<float>()>& image) {
+    auto snapshot = [&] {
+        std::lock_guard<std::mutex> lk(sh.mu);
+        return image();
+    };
     std::vector<std::thread> threads;
     std::vector<std::string> errors(ctx.devices.size());
     std::atomic<int> running{(int)ctx.devices.size()};
@@ -35,7 +41,8 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
             --running;
         });
     while (running.load() > 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot);
         if (ctx.progress) {
             const auto& st = ctx.settings;
             double f = sh.budget ? (double)sh.spent.load() / sh.budget
@@ -44,6 +51,7 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
         }
     }
     for (auto& t : threads) t.join();
+    if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot, true);
     for (auto& e : errors)
         if (!e.empty()) return e;
     return "";

@@ -35,9 +35,10 @@ struct ChainRunShared {
     void merge_kinds(const std::vector<KindTotals>& k);
 };
 
-// Runs body(device_index, device) on one thread per device; returns the first error.
-std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh,
-                           const std::function<void(int, Device&)>& body);
+// Runs body(device_index, device) on one thread per device; returns the first
+// error. `image` (called under sh.mu) gives the current image for the error log.
+std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::function<void(int, Device&)>& body,
+                           const std::function<std::vector<float>()>& image);
 
 // JSON for per-kind totals ("kinds": [...]).
 std::string kinds_json(const std::vector<std::string>& names, const std::vector<KindTotals>& k);

@@ -155,14 +155,15 @@ void ChainPipeline::set_mixture(const MutationMixture& m) {
     dev_.write(params_, &p, sizeof p);
 }
 
-void ChainPipeline::step(int n, float scale) {
+void ChainPipeline::step(int n, float scale, double* times) {
+    bool prof = times != nullptr;
     cl_kernel km = prog_.kernel("mutate");
     set_arg(km, 0, params_);
     set_arg(km, 1, u_);
     set_arg(km, 2, u_prop_);
     set_arg(km, 3, states_);
     set_arg(km, 4, (cl_int)n);
-    dev_.run(km, n);
+    double t0 = dev_.run(km, n, prof);
 
     cl_kernel ke = prog_.kernel("evaluate");
     cl_uint i = gs_.bind(ke, 0);
@@ -171,7 +172,7 @@ void ChainPipeline::step(int n, float scale) {
     set_arg(ke, i++, proposals_);
     set_arg(ke, i++, (cl_int)n);
     set_arg(ke, i++, ray_count_);
-    dev_.run(ke, n);
+    double t1 = dev_.run(ke, n, prof);
 
     cl_kernel ka = prog_.kernel("accept");
     set_arg(ka, 0, params_);
@@ -183,7 +184,7 @@ void ChainPipeline::step(int n, float scale) {
     set_arg(ka, 6, stats_);
     set_arg(ka, 7, (cl_int)dims_);
     set_arg(ka, 8, (cl_int)n);
-    dev_.run(ka, n);
+    double t2 = dev_.run(ka, n, prof);
 
     cl_kernel ks = prog_.kernel("splat");
     set_arg(ks, 0, gs_.info);
@@ -191,7 +192,8 @@ void ChainPipeline::step(int n, float scale) {
     set_arg(ks, 2, (cl_int)(2 * n));
     set_arg(ks, 3, scale);
     set_arg(ks, 4, film_);
-    dev_.run(ks, 2 * (size_t)n);
+    double t3 = dev_.run(ks, 2 * (size_t)n, prof);
+    if (times) { times[0] += t0; times[1] += t1; times[2] += t2; times[3] += t3; }
 }
 
 std::vector<KindTotals> ChainPipeline::flush(std::vector<double>& film) {

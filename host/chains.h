@@ -51,7 +51,8 @@ public:
     void seed(const std::vector<unsigned>& seed_index, unsigned key, unsigned rng_seed);
     void set_mixture(const MutationMixture& m);
     // One mutation of the first n chains, splatting 2n records with `scale`.
-    void step(int n, float scale);
+    // With `times`, each stage is timed by OpenCL profiling events (waits).
+    void step(int n, float scale, double* times = nullptr);
     // Adds the device film into `film` (then zeroes it) and returns the batch's
     // per-kind statistics (then zeroes them).
     std::vector<KindTotals> flush(std::vector<double>& film);

@@ -8,9 +8,11 @@
 #include <string>
 #include <vector>
 
+#include "bench.h"
 #include "bvh.h"
 #include "device.h"
 #include "film.h"
+#include "error_log.h"
 #include "metrics.h"
 #include "render.h"
 #include "scene.h"
@@ -25,7 +27,12 @@ using namespace mlt;
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
     "       mlt devices                        list OpenCL devices\n"
+    "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H]\n"
+    "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
     "       mlt compare IMAGE REFERENCE        relMSE, RMSE, MAPE and mean luminance against a reference\n"
+    "       mlt reference SCENE -o REF.exr [--time S | --spp N] [render options]\n"
+    "                                          a long path-traced reference, in two independent halves whose\n"
+    "                                          difference estimates the reference's own remaining relMSE\n"
     "\n"
     "render options:\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
@@ -42,6 +49,9 @@ static const char* kUsage =
     "  --features generic    build the program with every feature instead of the scene's\n"
     "  --stats FILE          write statistics as JSON\n"
     "  --quiet               no progress bar\n"
+    "  --reference IMG       log the error against IMG (relMSE, RMSE, MAPE, mean luminance) during the render\n"
+    "  --log-every S         seconds between error-log rows [1]\n"
+    "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
     "\n"
     "Markov-chain options (pssmlt, pmc):\n"
     "  --chains N            population size [8192 per CPU / 4096 per GPU compute unit, <= pixels/4]\n"
@@ -77,6 +87,26 @@ static int cmd_devices() {
                     (unsigned long long)(d.global_mem >> 20));
     }
     return 0;
+}
+
+static int cmd_bench(int argc, char** argv) {
+    BenchSettings b;
+    for (int i = 2; i < argc; ++i) {
+        std::string a = argv[i];
+        auto next = [&]() -> const char* {
+            if (i + 1 >= argc) usage_error(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--device") b.devices = next();
+        else if (a == "--json") b.json = next();
+        else if (a == "--seconds") b.seconds = parse_number(a, next(), 0.01, 1e4);
+        else if (a == "--width") b.width = (int)parse_number(a, next(), 1, 16384);
+        else if (a == "--height") b.height = (int)parse_number(a, next(), 1, 16384);
+        else if (a == "--max-depth") b.max_depth = (int)parse_number(a, next(), 1, 1000);
+        else if (!a.empty() && a[0] == '-') usage_error("unknown bench option " + a);
+        else b.scenes.push_back(a);
+    }
+    return run_bench(b);
 }
 
 static int cmd_compare(int argc, char** argv) {
@@ -117,6 +147,9 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             st.features = next();
             if (st.features != "generic" && st.features != "scene") usage_error("--features expects generic or scene");
         } else if (a == "--stats") st.stats_json = next();
+        else if (a == "--reference") st.reference = next();
+        else if (a == "--log-every") st.log_every = parse_number(a, next(), 1e-3, 1e6);
+        else if (a == "--log") st.log_csv = next();
         else if (a == "--chains") st.chains = (int)parse_number(a, next(), 1, 1 << 26);
         else if (a == "--bootstrap") st.bootstrap = (int)parse_number(a, next(), 1, 1 << 30);
         else if (a == "--large-step") st.large_step = parse_number(a, next(), 0, 1);
@@ -140,7 +173,14 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
     return st;
 }
 
-static int cmd_render(const RenderSettings& st) {
+struct Prepared {
+    Scene scene;
+    FlatBvh bvh;
+    std::vector<std::unique_ptr<Device>> owned;
+    std::vector<Device*> devs;
+};
+
+static Prepared prepare(const RenderSettings& st) {
     // Validate what can be checked before the long part.
     make_filter(st.filter);
     check_image_format(st.output);
@@ -150,26 +190,79 @@ static int cmd_render(const RenderSettings& st) {
     lo.camera_name = st.camera;
     lo.width = st.width;
     lo.height = st.height;
-    Scene scene = load_gltf(st.scene, lo);
-    for (const auto& w : scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-    FlatBvh bvh = build_bvh(scene);
+    Prepared p{load_gltf(st.scene, lo), {}, {}, {}};
+    for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
-    std::vector<std::unique_ptr<Device>> owned;
-    std::vector<Device*> devs;
     for (int i : parse_device_list(st.devices, (int)infos.size())) {
-        owned.push_back(std::make_unique<Device>(infos[i]));
-        devs.push_back(owned.back().get());
+        p.owned.push_back(std::make_unique<Device>(infos[i]));
+        p.devs.push_back(p.owned.back().get());
     }
     std::fprintf(stderr, "%s: %zu triangles, %zu lights, %zu BVH nodes (depth %d, %.3f s), %dx%d on", st.scene.c_str(),
-                 scene.tris.size(), scene.lights.size(), bvh.nodes.size(), bvh.depth, bvh.build_seconds,
-                 scene.camera.width, scene.camera.height);
-    for (auto* d : devs) std::fprintf(stderr, " [%s]", d->info().name.c_str());
+                 p.scene.tris.size(), p.scene.lights.size(), p.bvh.nodes.size(), p.bvh.depth, p.bvh.build_seconds,
+                 p.scene.camera.width, p.scene.camera.height);
+    for (auto* d : p.devs) std::fprintf(stderr, " [%s]", d->info().name.c_str());
     std::fprintf(stderr, "\n");
+    return p;
+}
+
+static int cmd_reference(RenderSettings st) {
+    st.integrator = "pt";
+    if (st.time_limit <= 0 && st.spp <= 0) st.time_limit = 600;
+    Prepared p = prepare(st);
+    install_interrupt_handler();
+    std::vector<std::vector<float>> half;
+    RenderStats total;
+    for (int h = 0; h < 2 && !interrupt_flag().load(); ++h) {
+        RenderSettings hs = st;
+        hs.seed = st.seed * 2 + (uint32_t)h;
+        if (hs.time_limit > 0) hs.time_limit = st.time_limit / 2;
+        if (hs.spp > 0) hs.spp = std::max(1, st.spp / 2);
+        Film film(p.scene.camera.width, p.scene.camera.height);
+        RenderContext ctx{p.scene, p.bvh, hs, p.devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
+        RenderStats rs = render(ctx, film);
+        if (st.progress) std::fprintf(stderr, "\n");
+        if (!rs.error.empty()) throw InputError(rs.error);
+        if (rs.samples == 0) break;
+        half.push_back(film.image());
+        total.samples += rs.samples;
+        total.rays += rs.rays;
+        total.seconds += rs.seconds;
+    }
+    if (half.empty()) throw InputError("reference: stopped before any sample was rendered");
+    std::vector<float> img = half[0];
+    if (half.size() == 2)
+        for (size_t i = 0; i < img.size(); ++i) img[i] = 0.5f * (half[0][i] + half[1][i]);
+    write_image(st.output, p.scene.camera.width, p.scene.camera.height, img);
+    std::printf("reference %s: %.1f s, %llu samples\n", st.output.c_str(), total.seconds, total.samples);
+    if (half.size() == 2) {
+        // E[relMSE(A, B)] ~ 2 e for halves of error e each; their mean has ~e/2.
+        double e = image_error(half[0], half[1]).rel_mse;
+        std::printf("estimated remaining relMSE of the reference: %.3g (relMSE between its two halves / 4)\n", e / 4);
+    }
+    return 0;
+}
+
+static int cmd_render(const RenderSettings& st) {
+    Prepared p = prepare(st);
+    const Scene& scene = p.scene;
+    std::vector<Device*>& devs = p.devs;
+    const FlatBvh& bvh = p.bvh;
     install_interrupt_handler();
     Film film(scene.camera.width, scene.camera.height);
     RenderContext ctx{scene, bvh, st, devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
+    std::unique_ptr<ErrorLog> log;
+    if (!st.reference.empty()) {
+        log = std::make_unique<ErrorLog>(st.reference, scene.camera.width, scene.camera.height, st.log_every, st.log_csv);
+        ctx.log = log.get();
+    } else if (!st.log_csv.empty()) {
+        throw InputError("--log needs --reference");
+    }
     RenderStats rs = render(ctx, film);
     if (st.progress) std::fprintf(stderr, "\n");
+    if (log)
+        std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance): %s  [logging took %.3f s]\n",
+                    log->last_line().c_str(), log->seconds_spent());
     bool have_image = rs.samples > 0;
     if (have_image) {
         write_image(st.output, film.width, film.height, film.image());
@@ -197,6 +290,8 @@ int main(int argc, char** argv) {
         std::string cmd = argc > 1 ? argv[1] : "render";
         if (cmd == "devices") return cmd_devices();
         if (cmd == "compare") return cmd_compare(argc, argv);
+        if (cmd == "bench") return cmd_bench(argc, argv);
+        if (cmd == "reference") return cmd_reference(parse_render(argc, argv, 2));
         if (cmd == "-h" || cmd == "--help") { std::fputs(kUsage, stdout); return 0; }
         if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
         return cmd_render(parse_render(argc, argv, 1));

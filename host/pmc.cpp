@@ -144,6 +144,11 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.rays += cp.rays();
         sh.longest_run = std::max(sh.longest_run, lr);
+    }, [&] {
+        Film f(film.width, film.height);
+        f.sum = sh.film;
+        f.scale = generations > 0 ? 1.0 / generations : 0.0;
+        return f.image();
     });
     if (err.empty() && generations > 0 && !any_energy)
         err = "pmc: no seed path carried light to the camera in any generation (no light reaches the view)";

@@ -27,7 +27,16 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     MutationMixture mix = default_mixture(st);
     for (auto& k : mix.kinds) sh.kind_names.push_back(k.name);
     double boot_sum = 0, boot_n = 0;
-    std::string boot_error;
+    // b from the bootstrap and all large-step proposals (uniform samples of u); under sh.mu.
+    auto current_b = [&] {
+        double large_f = sh.kinds.empty() ? 0 : sh.kinds[KIND_LARGE].sum_f;
+        double large_n = sh.kinds.empty() ? 0 : sh.kinds[KIND_LARGE].proposed;
+        return (boot_sum + large_f) / std::max(1.0, boot_n + large_n);
+    };
+    auto image_of = [&](Film& f) {
+        f.sum = sh.film;
+        f.scale = sh.mutations ? (double)npix * current_b() / (double)sh.mutations : 0.0;
+    };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
@@ -94,14 +103,14 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         sh.rays += cp.rays();
         sh.longest_run = std::max(sh.longest_run, lr);
         (void)mine;
+    }, [&] {
+        Film f(film.width, film.height);
+        image_of(f);
+        return f.image();
     });
 
-    // b from the bootstrap and all large-step proposals (uniform samples of u).
-    double large_f = sh.kinds.empty() ? 0 : sh.kinds[KIND_LARGE].sum_f;
-    double large_n = sh.kinds.empty() ? 0 : sh.kinds[KIND_LARGE].proposed;
-    double b = (boot_sum + large_f) / std::max(1.0, boot_n + large_n);
-    film.sum = sh.film;
-    film.scale = sh.mutations ? (double)npix * b / (double)sh.mutations : 0.0;
+    double b = current_b();
+    image_of(film);
 
     RenderStats rs;
     rs.integrator = "pssmlt";

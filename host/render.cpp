@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "chain_render.h"
+#include "error_log.h"
 #include "gpu_scene.h"
 
 namespace mlt {
@@ -158,15 +159,24 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
             --running;
         });
     }
+    size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
+    auto snapshot = [&] {
+        std::lock_guard<std::mutex> lk(sh.mu);
+        Film f = film;
+        f.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;
+        return f.image();
+    };
     while (running.load() > 0) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? since(sh.start) / sh.time_limit : -1.0);
             ctx.progress(f, since(sh.start));
         }
+        if (ctx.log) ctx.log->tick(since(sh.start), sh.done_samples.load() * npix, snapshot);
     }
     for (auto& t : threads) t.join();
+    if (ctx.log) ctx.log->tick(since(sh.start), sh.done_samples.load() * npix, snapshot, true);
     RenderStats rs;
     rs.integrator = "pt";
     rs.seconds = since(sh.start);

@@ -38,12 +38,15 @@ void install_interrupt_handler();
 using ProgressFn = std::function<void(double fraction, double seconds)>;
 void print_progress(double fraction, double seconds);
 
+class ErrorLog;
+
 struct RenderContext {
     const Scene& scene;
     const FlatBvh& bvh;
     const RenderSettings& settings;
     std::vector<Device*> devices;
     ProgressFn progress;
+    ErrorLog* log = nullptr;   // error against time, if a reference was given
 };
 
 RenderStats render_pt(RenderContext& ctx, Film& film);

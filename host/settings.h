@@ -21,6 +21,9 @@ struct RenderSettings {
     uint32_t seed = 1;
     int width = 0, height = 0;
     bool progress = true;
+    std::string reference;             // image to log the error against
+    double log_every = 1.0;            // seconds between error-log rows
+    std::string log_csv;               // error-log CSV file
 
     // Markov chains (pssmlt, pmc). Defaults from the literature: large-step
     // probability 0.3 and small steps 1/1024..1/64 (Kelemen et al. 2002);

@@ -1,0 +1,317 @@
+#include "bench.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include "bvh.h"
+#include "chains.h"
+#include "device.h"
+#include "error.h"
+#include "film.h"
+#include "gpu_scene.h"
+#include "render.h"
+#include "scene.h"
+
+namespace mlt {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct RayBatch {
+    std::string kind;
+    std::vector<float4> rays;  // origin+tmax, direction
+    bool any_hit = false;
+};
+
+float3 camera_dir(const Camera& c, float fx, float fy) {
+    float sx = (2.0f * fx / c.width - 1.0f) * c.tan_half_fov_y * c.aspect;
+    float sy = (1.0f - 2.0f * fy / c.height) * c.tan_half_fov_y;
+    float3 f = {c.forward.x, c.forward.y, c.forward.z}, r = {c.right.x, c.right.y, c.right.z}, u = {c.up.x, c.up.y, c.up.z};
+    return normalize(f + r * sx + u * sy);
+}
+
+// The same three ray sets for our kernel and for Embree.
+std::vector<RayBatch> make_rays(const Scene& s, const FlatBvh& bvh, const EmbreeScene& ref, size_t n) {
+    std::mt19937 rng(17);
+    std::uniform_real_distribution<float> U(0.0f, 1.0f);
+    std::vector<RayBatch> out(3);
+    out[0].kind = "primary (coherent)";
+    out[1].kind = "random (incoherent)";
+    out[2].kind = "shadow (any hit)";
+    out[2].any_hit = true;
+    const Camera& c = s.camera;
+    for (size_t i = 0; i < n; ++i) {
+        // Primary rays in scanline order over a grid finer than the image when n > W*H.
+        size_t pix = i % ((size_t)c.width * c.height);
+        float fx = pix % c.width + U(rng), fy = pix / c.width + U(rng);
+        float3 d = camera_dir(c, fx, fy);
+        out[0].rays.push_back(make_float4(c.position.x, c.position.y, c.position.z, INFINITY));
+        out[0].rays.push_back(make_float4(d.x, d.y, d.z, 0));
+        float o[3];
+        for (int k = 0; k < 3; ++k) o[k] = s.bounds.lo[k] + (s.bounds.hi[k] - s.bounds.lo[k]) * U(rng);
+        float z = 1 - 2 * U(rng), phi = 6.2831853f * U(rng), r = std::sqrt(std::max(0.0f, 1 - z * z));
+        out[1].rays.push_back(make_float4(o[0], o[1], o[2], INFINITY));
+        out[1].rays.push_back(make_float4(r * std::cos(phi), r * std::sin(phi), z, 0));
+    }
+    // Shadow rays: from the first hits of the primary rays to random points on random lights.
+    for (size_t i = 0; i < n; ++i) {
+        const float4& o = out[0].rays[2 * i];
+        const float4& d = out[0].rays[2 * i + 1];
+        float t, u, v;
+        int prim;
+        ref.intersect(&o.x, &d.x, INFINITY, &t, &prim, &u, &v);
+        float p[3] = {o.x, o.y, o.z};
+        if (prim >= 0)
+            for (int k = 0; k < 3; ++k) p[k] = (&o.x)[k] + 0.999f * t * (&d.x)[k];
+        float q[3];
+        if (!s.lights.empty()) {
+            const Light& l = s.lights[std::min(s.lights.size() - 1, (size_t)(U(rng) * s.lights.size()))];
+            float a = std::sqrt(U(rng)), b = U(rng);
+            for (int k = 0; k < 3; ++k)
+                q[k] = l.type == LIGHT_AREA ? (&l.p0.x)[k] * (1 - a) + (&l.p1.x)[k] * a * (1 - b) + (&l.p2.x)[k] * a * b
+                                            : (&l.p0.x)[k];
+        } else {
+            for (int k = 0; k < 3; ++k) q[k] = s.bounds.lo[k] + (s.bounds.hi[k] - s.bounds.lo[k]) * U(rng);
+        }
+        float dd[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]};
+        float len = std::sqrt(dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]);
+        if (!(len > 0)) { dd[0] = 0; dd[1] = 1; dd[2] = 0; len = 1; }
+        out[2].rays.push_back(make_float4(p[0], p[1], p[2], 0.999f * len));
+        out[2].rays.push_back(make_float4(dd[0] / len, dd[1] / len, dd[2] / len, 0));
+    }
+    (void)bvh;
+    return out;
+}
+
+// Rays/s of our kernel (kernel time from profiling events, best of several launches).
+double ours_rays_per_second(Device& dev, Program& prog, const FlatBvh& bvh, const RayBatch& rb, double budget) {
+    cl_kernel k = prog.kernel("trace");
+    int n = (int)rb.rays.size() / 2;
+    Buffer nodes = dev.alloc(bvh.nodes.size() * sizeof(BvhNode), bvh.nodes.data(), "nodes", CL_MEM_READ_ONLY);
+    Buffer tris = dev.alloc(bvh.tris.size() * sizeof(TriGeom), bvh.tris.data(), "tris", CL_MEM_READ_ONLY);
+    Buffer rays = dev.alloc(rb.rays.size() * sizeof(float4), rb.rays.data(), "rays", CL_MEM_READ_ONLY);
+    Buffer hits = dev.alloc((size_t)n * sizeof(float4), nullptr, "hits");
+    set_arg(k, 0, nodes);
+    set_arg(k, 1, tris);
+    set_arg(k, 2, rays);
+    set_arg(k, 3, hits);
+    set_arg(k, 4, (cl_int)n);
+    set_arg(k, 5, (cl_int)(rb.any_hit ? 1 : 0));
+    dev.run(k, n, true);  // first launch compiles the work-group function on PoCL
+    double best = 1e30;
+    auto t0 = Clock::now();
+    do best = std::min(best, dev.run(k, n, true));
+    while (since(t0) < budget);
+    return n / best;
+}
+
+// Rays/s of Embree on the same rays: rtcIntersect1/rtcOccluded1 per ray and the
+// stream API (rtcIntersect1M/rtcOccluded1M), on all hardware threads.
+void embree_rays_per_second(const EmbreeScene& ref, const RayBatch& rb, double budget, double* single, double* stream) {
+    int nt = std::max(1u, std::thread::hardware_concurrency());
+    size_t n = rb.rays.size() / 2;
+    auto parallel = [&](auto fn) {
+        double best = 1e30;
+        auto t0 = Clock::now();
+        do {
+            auto s = Clock::now();
+            std::vector<std::thread> th;
+            for (int t = 0; t < nt; ++t) th.emplace_back([&, t] { fn(n * t / nt, n * (t + 1) / nt); });
+            for (auto& x : th) x.join();
+            best = std::min(best, since(s));
+        } while (since(t0) < budget);
+        return n / best;
+    };
+    RTCScene scene = ref.scene();
+    *single = parallel([&](size_t a, size_t b) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        for (size_t i = a; i < b; ++i) {
+            const float4& o = rb.rays[2 * i];
+            const float4& d = rb.rays[2 * i + 1];
+            RTCRayHit rh{};
+            rh.ray.org_x = o.x; rh.ray.org_y = o.y; rh.ray.org_z = o.z;
+            rh.ray.dir_x = d.x; rh.ray.dir_y = d.y; rh.ray.dir_z = d.z;
+            rh.ray.tfar = o.w;
+            rh.ray.mask = ~0u;
+            rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            if (rb.any_hit) rtcOccluded1(scene, &ctx, &rh.ray);
+            else rtcIntersect1(scene, &ctx, &rh);
+        }
+    });
+    *stream = parallel([&](size_t a, size_t b) {
+        RTCIntersectContext ctx;
+        rtcInitIntersectContext(&ctx);
+        ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        const size_t chunk = 256;
+        std::vector<RTCRayHit> rh(chunk);
+        for (size_t s = a; s < b; s += chunk) {
+            size_t m = std::min(chunk, b - s);
+            for (size_t j = 0; j < m; ++j) {
+                const float4& o = rb.rays[2 * (s + j)];
+                const float4& d = rb.rays[2 * (s + j) + 1];
+                rh[j] = RTCRayHit{};
+                rh[j].ray.org_x = o.x; rh[j].ray.org_y = o.y; rh[j].ray.org_z = o.z;
+                rh[j].ray.dir_x = d.x; rh[j].ray.dir_y = d.y; rh[j].ray.dir_z = d.z;
+                rh[j].ray.tfar = o.w;
+                rh[j].ray.mask = ~0u;
+                rh[j].hit.geomID = RTC_INVALID_GEOMETRY_ID;
+            }
+            if (rb.any_hit) rtcOccluded1M(scene, &ctx, &rh[0].ray, (unsigned)m, sizeof(RTCRayHit));
+            else rtcIntersect1M(scene, &ctx, rh.data(), (unsigned)m, sizeof(RTCRayHit));
+        }
+    });
+}
+
+double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bool generic, double budget,
+                             int max_depth, double* build_secs) {
+    RenderSettings st;
+    st.time_limit = budget;
+    st.max_depth = max_depth;
+    st.progress = false;
+    st.features = generic ? "generic" : "";
+    Film film(s.camera.width, s.camera.height);
+    RenderContext ctx{s, bvh, st, {&dev}, {}};
+    BuildStats bs;
+    dev.program("pt.cl", program_defines(s, generic), &bs);  // built (or loaded) before the clock starts
+    *build_secs = bs.seconds;
+    // One untimed pass first: PoCL compiles the work-group function at the first launch.
+    RenderSettings warm = st;
+    warm.time_limit = 0;
+    warm.spp = 1;
+    RenderContext wctx{s, bvh, warm, {&dev}, {}};
+    Film wf(s.camera.width, s.camera.height);
+    render_pt(wctx, wf);
+    RenderStats rs = render_pt(ctx, film);
+    if (!rs.error.empty()) throw DeviceError(rs.error, 0);
+    return rs.samples / rs.seconds;
+}
+
+}  // namespace
+
+int run_bench(const BenchSettings& b) {
+    std::vector<std::string> scenes = b.scenes;
+    if (scenes.empty())
+        for (const char* s : {"cornell", "caustic", "door", "furnace"})
+            scenes.push_back(std::string(MLT_SOURCE_DIR_STR) + "/scenes/" + s + ".gltf");
+    auto infos = list_devices();
+    std::ostringstream js;
+    js << "{\n  \"devices\": [";
+    bool first_dev = true;
+    for (int di : parse_device_list(b.devices, (int)infos.size())) {
+        Device dev(infos[di]);
+        std::printf("\n== device %d: %s (%s, %u compute units)\n", di, dev.info().name.c_str(), dev.info().version.c_str(),
+                    dev.info().compute_units);
+        js << (first_dev ? "" : ",") << "\n    {\"name\": \"" << dev.info().name << "\", \"scenes\": [";
+        first_dev = false;
+        bool first_scene = true;
+        for (const auto& path : scenes) {
+            LoadOptions lo;
+            lo.width = b.width;
+            lo.height = b.height;
+            Scene s = load_gltf(path, lo);
+            FlatBvh bvh = build_bvh(s);
+            EmbreeScene ref(bvh.tris);
+            std::string name = path.substr(path.rfind('/') + 1);
+            std::printf("\n-- %s: %zu triangles, %dx%d\n", name.c_str(), bvh.tris.size(), b.width, b.height);
+
+            // Program build: cold (a nonce define defeats our cache and PoCL's) and cached.
+            char nonce[64];
+            std::snprintf(nonce, sizeof nonce, " -DMLT_BENCH_NONCE=%u", (unsigned)std::random_device{}());
+            BuildStats cold, cached, gen_cold;
+            Device dev_cold(infos[di]);
+            dev_cold.program("pt.cl", program_defines(s, false) + nonce, &cold);
+            Device dev_cached(infos[di]);
+            dev_cached.program("pt.cl", program_defines(s, false) + nonce, &cached);
+            Device dev_gen(infos[di]);
+            dev_gen.program("pt.cl", program_defines(s, true) + nonce, &gen_cold);
+            std::printf("program pt.cl: cold %.2f s, from cache %.3f s%s; generic (all features) cold %.2f s\n",
+                        cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
+
+            const size_t nrays = 1 << 20;
+            auto batches = make_rays(s, bvh, ref, nrays);
+            Program& tp = dev.program("trace.cl", "");
+            std::printf("%-22s %14s %14s %14s %8s\n", "rays", "ours", "embree 1", "embree 1M", "ours/1");
+            std::ostringstream rj;
+            for (size_t i = 0; i < batches.size(); ++i) {
+                double ours = ours_rays_per_second(dev, tp, bvh, batches[i], b.seconds / 2);
+                double e1 = 0, em = 0;
+                embree_rays_per_second(ref, batches[i], b.seconds / 2, &e1, &em);
+                std::printf("%-22s %12.3g/s %12.3g/s %12.3g/s %8.2f\n", batches[i].kind.c_str(), ours, e1, em, ours / e1);
+                rj << (i ? ", " : "") << "{\"kind\": \"" << batches[i].kind << "\", \"ours\": " << ours
+                   << ", \"embree_1\": " << e1 << ", \"embree_1M\": " << em << "}";
+            }
+            double bs_spec = 0, bs_gen = 0;
+            double spec = pt_samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_spec);
+            double gen = pt_samples_per_second(dev, s, bvh, true, b.seconds, b.max_depth, &bs_gen);
+            std::printf("path samples/s: specialised %.3g, generic %.3g (specialised/generic %.2f)\n", spec, gen, spec / gen);
+
+            // Chain pipeline: stage times from profiling events.
+            RenderSettings cs;
+            cs.max_depth = b.max_depth;
+            int dims = CAMERA_DIMS + PATH_DIMS * cs.max_depth;
+            int n = ChainPipeline::default_chains(dev.info(), dims, (size_t)b.width * b.height);
+            BuildStats cb;
+            ChainPipeline cp(dev, s, bvh, cs, n, &cb);
+            std::vector<float> f = cp.bootstrap(1, 0, std::max(n, b.width * b.height));
+            std::mt19937 rng(3);
+            std::vector<unsigned> starts;
+            double sum = 0;
+            for (float x : f) sum += x;
+            if (sum > 0) {
+                std::vector<double> cdf;
+                // In proportion to F (systematic), as the integrators do.
+                double step = sum / n, next = 0.5 * step, acc = 0;
+                for (size_t i = 0; i < f.size() && (int)starts.size() < n; ++i)
+                    for (acc += f[i]; next < acc && (int)starts.size() < n; next += step) starts.push_back((unsigned)i);
+            }
+            while ((int)starts.size() < n) starts.push_back(0);
+            cp.seed(starts, 1, 2);
+            cp.set_mixture(default_mixture(cs));
+            double t[4] = {0, 0, 0, 0};
+            int steps = 0;
+            auto t0 = Clock::now();
+            do { cp.step(n, 1.0f, t); ++steps; } while (since(t0) < b.seconds);
+            double wall = since(t0);
+            cp.step(n, 1.0f);  // unprofiled steps for the throughput
+            dev.finish();
+            auto t1 = Clock::now();
+            int steps2 = 0;
+            do { cp.step(n, 1.0f); ++steps2; if (steps2 % 4 == 0) dev.finish(); } while (since(t1) < b.seconds);
+            dev.finish();
+            double mps = (double)steps2 * n / since(t1);
+            double tot = t[0] + t[1] + t[2] + t[3];
+            std::printf("chains: %d x %zu bytes, %.3g mutations/s; per step: mutate %.2f ms, evaluate %.2f ms, accept %.2f "
+                        "ms, splat %.2f ms (%.0f%% of profiled wall time)\n",
+                        n, ChainPipeline::bytes_per_chain(dims), mps, 1e3 * t[0] / steps, 1e3 * t[1] / steps,
+                        1e3 * t[2] / steps, 1e3 * t[3] / steps, 100.0 * tot / wall);
+            js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
+               << ", \"rays\": [" << rj.str() << "], \"build_cold_s\": " << cold.seconds
+               << ", \"build_cached_s\": " << cached.seconds << ", \"build_generic_cold_s\": " << gen_cold.seconds
+               << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen
+               << ", \"chains\": " << n << ", \"bytes_per_chain\": " << ChainPipeline::bytes_per_chain(dims)
+               << ", \"mutations_per_s\": " << mps << ", \"stage_ms\": {\"mutate\": " << 1e3 * t[0] / steps
+               << ", \"evaluate\": " << 1e3 * t[1] / steps << ", \"accept\": " << 1e3 * t[2] / steps
+               << ", \"splat\": " << 1e3 * t[3] / steps << "}}";
+            first_scene = false;
+        }
+        js << "\n    ]}";
+    }
+    js << "\n  ]\n}\n";
+    if (!b.json.empty()) {
+        FILE* f = std::fopen(b.json.c_str(), "w");
+        if (!f) throw InputError(b.json + ": cannot write");
+        std::fputs(js.str().c_str(), f);
+        std::fclose(f);
+    }
+    return 0;
+}
+
+}  // namespace mlt

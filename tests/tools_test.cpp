@@ -1,0 +1,96 @@
+// Measuring: the error log written during a render, `mlt compare`,
+// `mlt reference` and `mlt bench` (a smoke run: it must finish and report every
+// figure; its numbers are checked by people, not by tests).
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "common.h"
+#include "error_log.h"
+
+using namespace mlt;
+
+namespace {
+
+std::string run_mlt(const std::string& args, int* rc) {
+    mlt_test::ensure_tmp_dir();
+    std::string out = mlt_test::tmp_path("tools_out.txt");
+    std::string cmd = std::string("MLT_CACHE_DIR=") + MLT_BINARY_DIR + "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR +
+                      "/pocl-cache timeout 300 " + MLT_BINARY_DIR + "/mlt " + args + " > " + out + " 2>&1";
+    *rc = std::system(cmd.c_str());
+    std::ifstream f(out);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+TEST(ErrorLog, RowsAgainstReference) {
+    mlt_test::ensure_tmp_dir();
+    std::string ref = mlt_test::tmp_path("log_ref.exr"), csv = mlt_test::tmp_path("log.csv");
+    write_image(ref, 2, 1, {1, 1, 1, 0, 0, 0});
+    {
+        ErrorLog log(ref, 2, 1, 0.5, csv);
+        log.tick(0.1, 10, [] { return std::vector<float>{1, 1, 1, 0, 0, 0}; });  // before the first interval: no row
+        log.tick(0.6, 20, [] { return std::vector<float>{2, 2, 2, 0, 0, 0}; });
+        EXPECT_NE(log.last_line().find("0.6"), std::string::npos);
+    }
+    std::ifstream f(csv);
+    std::string header, row, extra;
+    std::getline(f, header);
+    std::getline(f, row);
+    EXPECT_EQ(header, "seconds,samples,relmse,rmse,mape,mean_luminance");
+    EXPECT_FALSE(std::getline(f, extra)) << "one row expected";
+    // Pixel 0 is off by 1 in each channel: relMSE = (3 * 1 / 1.01) / 6.
+    double s, rel, rmse, mape, lum;
+    unsigned long long n;
+    ASSERT_EQ(std::sscanf(row.c_str(), "%lf,%llu,%lf,%lf,%lf,%lf", &s, &n, &rel, &rmse, &mape, &lum), 6);
+    EXPECT_EQ(n, 20u);
+    EXPECT_NEAR(rel, 3.0 / 1.01 / 6.0, 1e-5);
+    EXPECT_NEAR(rmse, std::sqrt(0.5), 1e-5);
+    EXPECT_NEAR(lum, 1.0, 1e-5);
+    EXPECT_THROW(ErrorLog(ref, 4, 4, 1.0, ""), InputError) << "a reference of another size is refused";
+}
+
+TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
+    std::string ref = mlt_test::tmp_path("tools_ref.exr"), csv = mlt_test::tmp_path("tools_log.csv");
+    int rc = 0;
+    std::string out = run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
+                                  " --width 24 --height 24 --spp 64 --quiet -o " + ref, &rc);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("estimated remaining relMSE"), std::string::npos) << out;
+    out = run_mlt("render " + mlt_test::scene_path("cornell.gltf") + " --width 24 --height 24 --time 2 --quiet --reference " +
+                      ref + " --log-every 0.25 --log " + csv + " -o " + mlt_test::tmp_path("tools_img.exr"),
+                  &rc);
+    ASSERT_EQ(rc, 0) << out;
+    std::ifstream f(csv);
+    std::string line;
+    int rows = 0;
+    double last_rel = 1e9;
+    while (std::getline(f, line))
+        if (rows++ > 0) last_rel = std::atof(line.substr(line.find(',', line.find(',') + 1) + 1).c_str());
+    EXPECT_GE(rows, 4) << "header and several rows over 2 s at 0.25 s intervals";
+    EXPECT_LT(last_rel, 0.05) << "a 2 s render of a 24x24 Cornell box is close to a 64 spp reference";
+    out = run_mlt("compare " + mlt_test::tmp_path("tools_img.exr") + " " + ref, &rc);
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("relMSE"), std::string::npos) << out;
+}
+
+TEST(Tools, BenchReportsEveryFigure) {
+    int rc = 0;
+    std::string json = mlt_test::tmp_path("bench.json");
+    std::string out = run_mlt("bench " + mlt_test::scene_path("cornell.gltf") +
+                                  " --device 0 --seconds 0.05 --width 16 --height 16 --json " + json, &rc);
+    ASSERT_EQ(rc, 0) << out;
+    for (const char* what : {"primary (coherent)", "random (incoherent)", "shadow (any hit)", "path samples/s",
+                             "mutations/s", "program pt.cl: cold"})
+        EXPECT_NE(out.find(what), std::string::npos) << what << "\n" << out;
+    std::ifstream f(json);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    for (const char* key : {"\"embree_1\"", "\"embree_1M\"", "\"ours\"", "\"stage_ms\"", "\"bytes_per_chain\"",
+                            "\"pt_generic_samples_per_s\""})
+        EXPECT_NE(ss.str().find(key), std::string::npos) << key;
+}
+
+}  // namespace
