@@ -192,6 +192,8 @@ static Prepared prepare(const RenderSettings& st) {
     lo.height = st.height;
     Prepared p{load_gltf(st.scene, lo), {}, {}, {}};
     for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    if (p.scene.lights.empty())
+        throw InputError(st.scene + ": the scene has no lights (no emissive material, no KHR_lights_punctual): nothing to render");
     p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
     for (int i : parse_device_list(st.devices, (int)infos.size())) {

@@ -1,9 +1,12 @@
 // BSDF sampling on the device (kernels/bsdf_test.cl) against the pdf that the
 // same shared header computes on the host: chi-square goodness of fit per lobe
 // configuration, and pdf/eval consistency of every sample.
+#include <algorithm>
 #include <cstdio>
+#include <random>
 
 #include "common.h"
+#include "bsdf_double.h"
 #include "shared/bsdf.h"
 
 using namespace mlt;
@@ -203,6 +206,88 @@ TEST(BsdfDelta, SmoothGlass) {
         // Weights are bounded by 1/0.1 = 10 (lobe floor), so 5 sigma of the mean is < 0.02.
         EXPECT_NEAR(mean, expected, 0.02);
     }
+}
+
+
+// Near-specular lobes (roughness 1e-2 .. 0, conductors and dielectrics) at
+// normal and grazing (89.1 degrees) incidence: every sample finite, weights
+// bounded (the lobe's throughput over its selection probability, <= 1/0.03
+// with the selection floor), non-delta samples consistent with the host pdf.
+TEST(BsdfStress, NearSpecularStaysFiniteAndConsistent) {
+    for (float rough : {1e-2f, 1e-3f, 1e-4f, 0.0f})
+        for (int kind = 0; kind < 3; ++kind)
+            for (float c : {1.0f, 0.5f, 0.015f, -0.5f, -0.015f}) {
+                if (kind != 2 && c < 0) continue;  // inside only for the solid dielectric
+                BsdfParams p = kind == 0 ? params(0.9f, 1, rough, 1, 0, true)      // conductor
+                             : kind == 1 ? params(0.5f, 0, rough, 1, 0, true)      // plastic
+                                         : params(1, 0, rough, 1, 1, false);       // glass
+                float3 wo = wo_from_cos(c);
+                const int n = 20000;
+                auto s = device_samples(p, wo, n, 5);
+                int bad = 0, inconsistent = 0;
+                float max_w = 0;
+                for (int i = 0; i < n; ++i) {
+                    float4 a = s[2 * i], b = s[2 * i + 1];
+                    int flags = (int)b.w;
+                    if (!(flags & 2)) continue;
+                    if (!std::isfinite(a.x + a.y + a.z + a.w + b.x + b.y + b.z) || b.x < 0 || b.y < 0 || b.z < 0) ++bad;
+                    max_w = std::max(max_w, std::max(b.x, std::max(b.y, b.z)));
+                    if (!(flags & 1)) {
+                        float hp = bsdf_pdf(&p, wo, make_float3(a.x, a.y, a.z));
+                        if (!(std::fabs(hp - a.w) <= 1e-2f * hp)) ++inconsistent;
+                    }
+                }
+                SCOPED_TRACE("roughness " + std::to_string(rough) + " kind " + std::to_string(kind) + " cos " + std::to_string(c));
+                EXPECT_EQ(bad, 0);
+                EXPECT_LE(inconsistent, n / 1000);
+                EXPECT_LE(max_w, 1.0f / 0.03f);
+            }
+}
+
+// The device's float BSDF against the same code in double on the host, at the
+// directions the device sampled: largest relative error of pdf and f.
+TEST(BsdfStress, FloatAgainstDouble) {
+    std::mt19937 rng(21);
+    std::uniform_real_distribution<float> U(0, 1);
+    double worst_pdf = 0, worst_f = 0;
+    std::vector<double> errs;
+    for (int m = 0; m < 24; ++m) {
+        BsdfParams p = params(0.2f + 0.8f * U(rng), U(rng) < 0.3f ? 1.0f : U(rng) * 0.5f, 0.05f + 0.95f * U(rng), U(rng),
+                              U(rng) < 0.5f ? U(rng) : 0.0f, U(rng) < 0.5f, 1.2f + U(rng));
+        float c = 0.02f + 0.98f * U(rng);
+        if (bsdf_is_solid(&p) && U(rng) < 0.5f) c = -c;
+        float3 wo = wo_from_cos(c);
+        auto s = device_samples(p, wo, 5000, 100 + m);
+        bsdf_f64::Params q{{p.base.x, p.base.y, p.base.z}, {1, 1, 1}, p.metallic, p.alpha, p.specular, p.ior,
+                           p.transmission, p.thin, p.delta};
+        double wod[3] = {wo.x, wo.y, wo.z};
+        for (int i = 0; i < 5000; ++i) {
+            float4 a = s[2 * i], b = s[2 * i + 1];
+            int flags = (int)b.w;
+            if (!(flags & 2) || (flags & 1)) continue;
+            double wi[3] = {a.x, a.y, a.z}, f[3];
+            double pdf = bsdf_f64::eval_pdf(q, wod, wi, f);
+            if (!(pdf > 0)) continue;
+            double ep = std::fabs(a.w - pdf) / pdf;
+            // weight = f |cos| / pdf: compare f through it.
+            double wd = f[0] * std::fabs(wi[2]) / pdf;
+            double ew = std::fabs(b.x - wd) / std::max(wd, 1e-6);
+            errs.push_back(std::max(ep, ew));
+            worst_pdf = std::max(worst_pdf, ep);
+            worst_f = std::max(worst_f, ew);
+        }
+    }
+    std::sort(errs.begin(), errs.end());
+    double p999 = errs[(size_t)(0.999 * (errs.size() - 1))];
+    std::printf("float vs double over %zu samples: median %.2g, 99.9%% %.2g, max pdf %.2g, max weight %.2g\n", errs.size(),
+                errs[errs.size() / 2], p999, worst_pdf, worst_f);
+    // Observed on PoCL: median 1.1e-7, 99.9% 6.3e-7, max 8.1e-6 (float has 6e-8
+    // relative precision). Bounds 10x that, looser at the very tail: the Fresnel
+    // factor near the critical angle (square root of a vanishing cosine) turns
+    // a float rounding of wi into a larger change of the value itself.
+    EXPECT_LT(errs[errs.size() / 2], 1e-6);
+    EXPECT_LT(p999, 1e-5);
+    EXPECT_LT(std::max(worst_pdf, worst_f), 1e-2);
 }
 
 }  // namespace

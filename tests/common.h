@@ -38,4 +38,10 @@ double rel_mse(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
 bool all_finite(const std::vector<float>& v);
 
+// A furnace variant from tools/make_scenes.py (cube of half-size `scale` centred at `offset`).
+std::string furnace_scene(double albedo, double emission, double scale = 1.0, double offset = 0.0);
+// Renders a furnace at 24x24 and checks the image mean against `expected` (5
+// standard errors) and every pixel against 6 pixel standard deviations.
+void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator);
+
 }  // namespace mlt_test

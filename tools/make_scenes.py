@@ -405,7 +405,7 @@ def door():
     return gltf
 
 
-def furnace(albedo=0.5, emission=1.0):
+def furnace(albedo=0.5, emission=1.0, scale=1.0, offset=0.0, light_outside=False):
     if not 0.0 <= albedo < 1.0:
         raise ValueError('furnace albedo must be in [0, 1)')
     if emission < 0.0:
@@ -420,13 +420,22 @@ def furnace(albedo=0.5, emission=1.0):
         ext['KHR_materials_emissive_strength'] = {'emissiveStrength': emission}
     mat = gltf.add_material('furnace', [albedo, albedo, albedo, 1.0],
                             emissive=emissive, extensions=ext)
-    span = (-1.0, 1.0)
+    # A cube of half-size `scale` centred at (offset, offset, offset): the stress
+    # tests move it to 1e-4 and 1e5 units and 1e6 away from the origin.
+    if not scale > 0.0:
+        raise ValueError('furnace scale must be positive')
+    lo, hi = offset - scale, offset + scale
+    span = (lo, hi)
     g = Geometry()
     for axis in range(3):
-        g.rect(axis, -1.0, +1, span, span)
-        g.rect(axis, 1.0, -1, span, span)
+        g.rect(axis, lo, +1, span, span)
+        g.rect(axis, hi, -1, span, span)
     gltf.add_object('furnace_cube', g, mat)
-    gltf.add_camera([0.0, 0.0, 0.0], 1.2)
+    if light_outside:
+        # A light above the closed cube: no path can reach the camera inside.
+        light = gltf.add_emitter('outside_light', 10.0)
+        gltf.add_object('outside_light', rect_geometry(1, hi + scale, -1, (lo, hi), (lo, hi)), light)
+    gltf.add_camera([offset, offset, offset], 1.2)
     gltf.doc['scenes'][0]['extras'] = {'analytic_radiance': emission / (1.0 - albedo),
                                        'albedo': albedo, 'emission': emission}
     return gltf
@@ -443,6 +452,10 @@ def main():
     ap.add_argument('--out', help='output file path (single scene, default furnace)')
     ap.add_argument('--furnace-albedo', type=float, default=0.5)
     ap.add_argument('--furnace-emission', type=float, default=1.0)
+    ap.add_argument('--furnace-scale', type=float, default=1.0, help='half-size of the cube')
+    ap.add_argument('--furnace-offset', type=float, default=0.0, help='centre of the cube on each axis')
+    ap.add_argument('--furnace-light-outside', action='store_true',
+                    help='a light outside the closed cube, which the camera inside can never see')
     args = ap.parse_args()
 
     names = [args.scene] if args.scene else sorted(SCENES)
@@ -451,7 +464,8 @@ def main():
     for name in names:
         try:
             if name == 'furnace':
-                gltf = furnace(args.furnace_albedo, args.furnace_emission)
+                gltf = furnace(args.furnace_albedo, args.furnace_emission, args.furnace_scale,
+                               args.furnace_offset, args.furnace_light_outside)
             else:
                 gltf = SCENES[name]()
         except ValueError as err:

@@ -66,17 +66,18 @@ MLT_FN float3 fresnel_dielectric(const BsdfParams* p, float c, float eta) {
     return schlick3(dielectric_f0(p), c);
 }
 
-/* GGX distribution and Smith Lambda (isotropic). */
+/* GGX distribution and Smith Lambda (isotropic). Written with sin^2 = x^2 + y^2
+ * rather than 1 - cos^2: at alpha = 1e-4 the latter cancels to rounding noise
+ * near the normal (and divided by zero), the former stays exact. */
 MLT_FN float ggx_d(float3 h, float a) {
     float a2 = a * a;
-    float c2 = h.z * h.z;
-    float d = c2 * (a2 - 1.0f) + 1.0f;
+    float d = h.x * h.x + h.y * h.y + h.z * h.z * a2;  /* = cos^2 (a^2 - 1) + 1 for unit h */
     return a2 / (MLT_PI * d * d);
 }
 MLT_FN float ggx_lambda(float3 w, float a) {
     float c2 = w.z * w.z;
     if (c2 <= 0.0f) return 0.0f;
-    float t2 = fmax(1.0f - c2, 0.0f) / c2;
+    float t2 = (w.x * w.x + w.y * w.y) / c2;
     return 0.5f * (-1.0f + sqrt(1.0f + a * a * t2));
 }
 MLT_FN float ggx_g1(float3 w, float a) { return 1.0f / (1.0f + ggx_lambda(w, a)); }
