@@ -102,9 +102,14 @@ static inline float3 trace_path(const Scene* s, const Sampler* smp, float fx, fl
         prev_delta = bs.is_delta;
         prev_p = sf.p;
 
-        /* Russian roulette on the throughput (pbrt-v3 §14.5.1 style, floor 5%). */
-        if (depth + 1 >= info->rr_depth) {
-            float q = fmax(0.05f, 1.0f - max3(beta));
+        /* Russian roulette on the throughput, only while it is below one (pbrt-v3
+         * §14.5.1): rouletting a throughput of one or more with the 5% floor would
+         * let the compensated weights grow geometrically on high-albedo paths
+         * (unbiased, but so heavy-tailed that an albedo-0.99 furnace came out 15%
+         * low at 16k samples). */
+        float bmax = max3(beta);
+        if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
+            float q = fmax(0.05f, 1.0f - bmax);
             if (sampler_get(smp, base + DIM_RR) < q) break;
             beta /= 1.0f - q;
         }

@@ -56,9 +56,11 @@ std::string run_mlt(const std::string& args, int* rc) {
     return ss.str();
 }
 
+// Lines that start with "mlt: " (the error lines; "pssmlt: ..." summaries are not).
 int error_lines(const std::string& out) {
     int n = 0;
-    for (size_t p = out.find("mlt: "); p != std::string::npos; p = out.find("mlt: ", p + 1)) ++n;
+    std::istringstream in(out);
+    for (std::string line; std::getline(in, line);) n += line.rfind("mlt: ", 0) == 0;
     return n;
 }
 
