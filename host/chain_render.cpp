@@ -22,6 +22,19 @@ void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
     for (size_t i = 0; i < k.size(); ++i) kinds[i].add(k[i]);
 }
 
+RenderStats ChainRunShared::stats(const std::string& integrator, const std::string& error) const {
+    RenderStats rs;
+    rs.integrator = integrator;
+    rs.seconds = elapsed();
+    rs.samples = mutations;
+    rs.rays = rays;
+    rs.build_seconds = build_seconds;
+    rs.build_cached = build_cached;
+    rs.interrupted = interrupt_flag().load();
+    rs.error = error;
+    return rs;
+}
+
 std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::function<void(int, Device&)>& body,
                            const std::function<std::vector<float>()>& image) {
     auto snapshot = [&] {

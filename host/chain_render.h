@@ -33,6 +33,8 @@ struct ChainRunShared {
     double elapsed() const;
     bool out_of_time(const RenderSettings& st) const;
     void merge_kinds(const std::vector<KindTotals>& k);
+    // The common part of the integrators' RenderStats.
+    RenderStats stats(const std::string& integrator, const std::string& error) const;
 };
 
 // Runs body(device_index, device) on one thread per device; returns the first

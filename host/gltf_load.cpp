@@ -281,21 +281,22 @@ struct Loader {
 }  // namespace
 
 Scene load_gltf(const std::string& path, const LoadOptions& opt) {
-    {
-        std::ifstream f(path, std::ios::binary);
-        if (!f) throw InputError(path + ": cannot open file");
-    }
+    std::ifstream f(path, std::ios::binary);
+    if (!f) throw InputError(path + ": cannot open file");
+    std::string data((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+    auto slash = path.rfind('/');
+    return load_gltf_memory(data, slash == std::string::npos ? "." : path.substr(0, slash), path, opt);
+}
+
+Scene load_gltf_memory(const std::string& data, const std::string& base_dir, const std::string& path,
+                       const LoadOptions& opt) {
     tinygltf::TinyGLTF gltf;
     tinygltf::Model model;
     std::string err, warn;
-    bool is_glb = false;
-    {
-        std::ifstream f(path, std::ios::binary);
-        char magic[4] = {};
-        f.read(magic, 4);
-        is_glb = f.gcount() == 4 && std::memcmp(magic, "glTF", 4) == 0;
-    }
-    bool ok = is_glb ? gltf.LoadBinaryFromFile(&model, &err, &warn, path) : gltf.LoadASCIIFromFile(&model, &err, &warn, path);
+    bool is_glb = data.size() >= 4 && std::memcmp(data.data(), "glTF", 4) == 0;
+    const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
+    bool ok = is_glb ? gltf.LoadBinaryFromMemory(&model, &err, &warn, bytes, (unsigned)data.size(), base_dir)
+                     : gltf.LoadASCIIFromString(&model, &err, &warn, data.data(), (unsigned)data.size(), base_dir);
     auto one_line = [](std::string x) {
         for (char& c : x) if (c == '\n' || c == '\r') c = ' ';
         while (!x.empty() && x.back() == ' ') x.pop_back();

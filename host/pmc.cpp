@@ -155,17 +155,10 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
 
     film.sum = sh.film;
     film.scale = generations > 0 ? 1.0 / generations : 0.0;
-    RenderStats rs;
-    rs.integrator = "pmc";
-    rs.seconds = sh.elapsed();
-    rs.samples = sh.mutations;
-    rs.rays = sh.rays;
-    rs.build_seconds = sh.build_seconds;
-    rs.build_cached = sh.build_cached;
-    rs.interrupted = interrupt_flag().load();
-    rs.error = err;
+    RenderStats rs = sh.stats("pmc", err);
     std::ostringstream o;
-    o << "  \"generations\": " << generations << ",\n  \"chains\": " << sh.population
+    o << "  \"generations\": " << generations << ",\n  \"chains_started\": " << sh.chains_total
+      << ",\n  \"chains\": " << sh.population
       << ",\n  \"bytes_per_chain\": " << sh.bytes_per_chain << ",\n  \"chain_length\": " << st.chain_length
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)

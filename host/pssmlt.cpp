@@ -112,15 +112,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     double b = current_b();
     image_of(film);
 
-    RenderStats rs;
-    rs.integrator = "pssmlt";
-    rs.seconds = sh.elapsed();
-    rs.samples = sh.mutations;
-    rs.rays = sh.rays;
-    rs.build_seconds = sh.build_seconds;
-    rs.build_cached = sh.build_cached;
-    rs.interrupted = interrupt_flag().load();
-    rs.error = err;
+    RenderStats rs = sh.stats("pssmlt", err);
     std::ostringstream o;
     o << "  \"b\": " << b << ",\n  \"b_bootstrap\": " << boot_sum / std::max(1.0, boot_n)
       << ",\n  \"bootstrap_samples\": " << boot_n << ",\n  \"chains\": " << sh.population

@@ -55,6 +55,10 @@ struct LoadOptions {
 
 // Loads .gltf or .glb (by content); throws InputError naming file and element.
 Scene load_gltf(const std::string& path, const LoadOptions& opt);
+// The same from bytes in memory (.gltf text or .glb); base_dir resolves
+// relative URIs, `name` is used in messages.
+Scene load_gltf_memory(const std::string& data, const std::string& base_dir, const std::string& name,
+                       const LoadOptions& opt);
 
 // Builds lights[] from emissive triangles and the punctual lights already in
 // lights[], with pick probabilities by power; fills shade[].emitter.

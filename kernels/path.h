@@ -70,12 +70,12 @@ static inline float3 trace_path(const Scene* s, const Sampler* smp, float fx, fl
             float side = dot(ls.wi, ng) * dot(wo_w, ng);
             int ok = wi.z * wo.z > 0.0f ? side > 0.0f : side < 0.0f;
             if ((f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) && ok) {
-                float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng);
+                float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng, info->scene_center.w);
                 float tmax = ls.dist;
                 float3 dir = ls.wi;
                 if (!ls.is_delta) {
                     /* Both ends offset off their surfaces; the light point toward its emitting side. */
-                    float3 v = offset_ray_origin(ls.lp, ls.ln) - po;
+                    float3 v = offset_ray_origin(ls.lp, ls.ln, info->scene_center.w) - po;
                     tmax = length(v);
                     dir = v / tmax;
                 }
@@ -113,7 +113,7 @@ static inline float3 trace_path(const Scene* s, const Sampler* smp, float fx, fl
             if (sampler_get(smp, base + DIM_RR) < q) break;
             beta /= 1.0f - q;
         }
-        o = offset_ray_origin(sf.p, dot(wi_w, ng) > 0.0f ? ng : -ng);
+        o = offset_ray_origin(sf.p, dot(wi_w, ng) > 0.0f ? ng : -ng, info->scene_center.w);
         d = wi_w;
     }
     return L;

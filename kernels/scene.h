@@ -36,9 +36,14 @@ static inline Scene make_scene(SCENE_PARAMS) {
 
 /* Ray origin offset along the geometric normal in integer ulps (Wächter and
  * Binder, "A Fast and Robust Method for Avoiding Self-Intersection", Ray
- * Tracing Gems ch. 6): scale-independent, so it works at 1e-4 and 1e6 units. */
-static inline float3 offset_ray_origin(float3 p, float3 n) {
-    const float origin = 1.0f / 32.0f, float_scale = 1.0f / 65536.0f, int_scale = 256.0f;
+ * Tracing Gems ch. 6). Their constants assume a scene of unit size; here the
+ * near-origin threshold and its absolute offset scale with the scene radius
+ * (a 1e-4-unit closed box leaked 2% of its light with the unit constants), and
+ * the ulp offset is 32 instead of 256 (256 ulps at 1e6 is 16 units, enough to
+ * step through the corner of a 200-unit box). */
+static inline float3 offset_ray_origin(float3 p, float3 n, float scene_radius) {
+    const float origin = scene_radius * (1.0f / 32.0f), float_scale = scene_radius * (1.0f / 65536.0f);
+    const float int_scale = 32.0f;
     int3 of = convert_int3(n * int_scale);
     float3 pi = (float3)(as_float(as_int(p.x) + (p.x < 0.0f ? -of.x : of.x)),
                          as_float(as_int(p.y) + (p.y < 0.0f ? -of.y : of.y)),

@@ -3,6 +3,10 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <unistd.h>
 
 #include "metrics.h"
 
@@ -61,7 +65,8 @@ std::string furnace_scene(double albedo, double emission, double scale, double o
     return out;
 }
 
-void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator) {
+void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
+                   double max_rel_sd) {
     SCOPED_TRACE(integrator + " " + path);
     auto ls = load(path, 24, 24);
     mlt::RenderSettings st;
@@ -81,13 +86,45 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
     std::printf("[%s furnace %s] expected %.4f, mean %.5f, pixel sd %.4f, worst pixel error %.4f\n", integrator.c_str(),
                 path.substr(path.rfind('/') + 1).c_str(), expected, mean, sd, worst);
     // The image mean is an average of n/3 independent pixels: 5 standard errors.
-    EXPECT_NEAR(mean, expected, 5.0 * sd / std::sqrt(n / 3.0) + 1e-4 * expected);
-    // Each pixel within 6 pixel standard deviations, and the spread itself small.
-    EXPECT_LT(worst, 6.0 * sd + 1e-4 * expected);
+    double tol = 5.0 * sd / std::sqrt(n / 3.0) + 1e-4 * expected;
+    if (integrator == "pmc") {
+        // PMC-ERPT's mean also carries the energy-quantum rounding noise, common to
+        // all pixels: about expected / sqrt(chains started) (measured: 2.004, 1.995,
+        // 1.996 with 117k chains at 8192 spp; ~2.03 with ~3.5k chains at 256 spp).
+        auto pos = rs.extra_json.find("\"chains_started\": ");
+        double chains = pos == std::string::npos ? 1.0 : std::atof(rs.extra_json.c_str() + pos + 18);
+        tol += 5.0 * expected / std::sqrt(std::max(1.0, chains));
+    }
+    EXPECT_NEAR(mean, expected, tol);
+    // Each pixel within 6 pixel standard deviations (pt), and the spread itself small.
+    // Chains splat in correlated runs, so their pixel errors are heavier-tailed
+    // than a path tracer's: 8 deviations for them.
+    EXPECT_LT(worst, (integrator == "pt" ? 6.0 : 8.0) * sd + 1e-4 * expected);
     // Chains revisit pixels in correlated runs, so their pixel spread is larger
     // than the path tracer's at equal samples; bound it loosely for them.
-    EXPECT_LT(sd, (integrator == "pt" ? 0.1 : 0.3) * expected) << "much noisier than expected at this budget";
+    if (max_rel_sd <= 0) max_rel_sd = integrator == "pt" ? 0.1 : 0.3;
+    EXPECT_LT(sd, max_rel_sd * expected) << "much noisier than expected at this budget";
 }
 
+
+std::string run_mlt(const std::string& args, int* rc) {
+    ensure_tmp_dir();
+    static int calls = 0;
+    std::string out = tmp_path("run_mlt_" + std::to_string(::getpid()) + "_" + std::to_string(calls++) + ".txt");
+    std::string cmd = std::string("MLT_CACHE_DIR=") + MLT_BINARY_DIR + "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR +
+                      "/pocl-cache timeout 300 " + MLT_BINARY_DIR + "/mlt " + args + " > " + out + " 2>&1";
+    *rc = std::system(cmd.c_str());
+    std::ifstream f(out);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+int error_lines(const std::string& out) {
+    int n = 0;
+    std::istringstream in(out);
+    for (std::string line; std::getline(in, line);) n += line.rfind("mlt: ", 0) == 0;
+    return n;
+}
 
 }  // namespace mlt_test

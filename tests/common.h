@@ -38,10 +38,18 @@ double rel_mse(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
 bool all_finite(const std::vector<float>& v);
 
+// Runs the built `mlt` with `args` (caches in the build folder, a 300 s
+// timeout); returns stdout and stderr together and sets *rc to the exit status.
+std::string run_mlt(const std::string& args, int* rc);
+// Lines of `out` that start with "mlt: " (one-line errors; "pssmlt: ..." is not one).
+int error_lines(const std::string& out);
+
 // A furnace variant from tools/make_scenes.py (cube of half-size `scale` centred at `offset`).
 std::string furnace_scene(double albedo, double emission, double scale = 1.0, double offset = 0.0);
 // Renders a furnace at 24x24 and checks the image mean against `expected` (5
 // standard errors) and every pixel against 6 pixel standard deviations.
-void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator);
+// max_rel_sd bounds the pixel spread (default: 0.1 of the answer for pt, 0.3 for chains).
+void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
+                   double max_rel_sd = 0);
 
 }  // namespace mlt_test

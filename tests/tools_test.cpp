@@ -13,17 +13,6 @@ using namespace mlt;
 
 namespace {
 
-std::string run_mlt(const std::string& args, int* rc) {
-    mlt_test::ensure_tmp_dir();
-    std::string out = mlt_test::tmp_path("tools_out.txt");
-    std::string cmd = std::string("MLT_CACHE_DIR=") + MLT_BINARY_DIR + "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR +
-                      "/pocl-cache timeout 300 " + MLT_BINARY_DIR + "/mlt " + args + " > " + out + " 2>&1";
-    *rc = std::system(cmd.c_str());
-    std::ifstream f(out);
-    std::stringstream ss;
-    ss << f.rdbuf();
-    return ss.str();
-}
 
 TEST(ErrorLog, RowsAgainstReference) {
     mlt_test::ensure_tmp_dir();
@@ -55,11 +44,11 @@ TEST(ErrorLog, RowsAgainstReference) {
 TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
     std::string ref = mlt_test::tmp_path("tools_ref.exr"), csv = mlt_test::tmp_path("tools_log.csv");
     int rc = 0;
-    std::string out = run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
+    std::string out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
                                   " --width 24 --height 24 --spp 64 --quiet -o " + ref, &rc);
     ASSERT_EQ(rc, 0) << out;
     EXPECT_NE(out.find("estimated remaining relMSE"), std::string::npos) << out;
-    out = run_mlt("render " + mlt_test::scene_path("cornell.gltf") + " --width 24 --height 24 --time 2 --quiet --reference " +
+    out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") + " --width 24 --height 24 --time 2 --quiet --reference " +
                       ref + " --log-every 0.25 --log " + csv + " -o " + mlt_test::tmp_path("tools_img.exr"),
                   &rc);
     ASSERT_EQ(rc, 0) << out;
@@ -71,7 +60,7 @@ TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
         if (rows++ > 0) last_rel = std::atof(line.substr(line.find(',', line.find(',') + 1) + 1).c_str());
     EXPECT_GE(rows, 4) << "header and several rows over 2 s at 0.25 s intervals";
     EXPECT_LT(last_rel, 0.05) << "a 2 s render of a 24x24 Cornell box is close to a 64 spp reference";
-    out = run_mlt("compare " + mlt_test::tmp_path("tools_img.exr") + " " + ref, &rc);
+    out = mlt_test::run_mlt("compare " + mlt_test::tmp_path("tools_img.exr") + " " + ref, &rc);
     EXPECT_EQ(rc, 0) << out;
     EXPECT_NE(out.find("relMSE"), std::string::npos) << out;
 }
@@ -79,7 +68,7 @@ TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
 TEST(Tools, BenchReportsEveryFigure) {
     int rc = 0;
     std::string json = mlt_test::tmp_path("bench.json");
-    std::string out = run_mlt("bench " + mlt_test::scene_path("cornell.gltf") +
+    std::string out = mlt_test::run_mlt("bench " + mlt_test::scene_path("cornell.gltf") +
                                   " --device 0 --seconds 0.05 --width 16 --height 16 --json " + json, &rc);
     ASSERT_EQ(rc, 0) << out;
     for (const char* what : {"primary (coherent)", "random (incoherent)", "shadow (any hit)", "path samples/s",

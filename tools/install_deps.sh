@@ -9,8 +9,9 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
   libembree-dev libopenimageio-dev openimageio-tools libtinygltf-dev nlohmann-json3-dev libgtest-dev
+  python3
 )
-TOOL_PACKAGES=(python3 python3-matplotlib)
+TOOL_PACKAGES=(python3-matplotlib)
 if [ "${1:-}" = "--tools" ]; then PACKAGES+=("${TOOL_PACKAGES[@]}"); fi
 missing=()
 for p in "${PACKAGES[@]}"; do

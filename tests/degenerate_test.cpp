@@ -1,0 +1,91 @@
+// Degenerate input (issue: numerical stability): zero-area and sliver
+// triangles, duplicate vertices, coplanar overlapping faces, NaN/Inf in
+// positions, normals, UVs and material factors, zero-length normals, 1x1 and
+// 16k x 16k textures. The loader keeps what it can (warnings name the rest) and
+// every integrator renders a finite image.
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "common.h"
+#include "gltf_writer.h"
+
+using namespace mlt;
+
+namespace {
+
+TEST(Degenerate, GeometryAndFactorsRenderFinite) {
+    mlt_test::ensure_tmp_dir();
+    const float nan = NAN, inf = INFINITY;
+    MiniGltf g;
+    // A lit floor quad and an emissive quad above it (the sane part).
+    g.add_quad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, {0, 1, 0}, g.add_material("[0.7,0.7,0.7,1]", "0", "1"));
+    int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 20);
+    g.add_quad({-0.2f, 1.5f, -0.2f}, {-0.2f, 1.5f, 0.2f}, {0.2f, 1.5f, 0.2f}, {0.2f, 1.5f, -0.2f}, {0, -1, 0}, light);
+    // Out-of-range material factors (JSON cannot spell NaN or Inf; the loader
+    // also guards those, for other front ends): clamped to their valid ranges.
+    int bad_mat = g.add_material("[5,0.5,-1,1]", "7", "-3");
+    // Zero-area triangle, sliver (width 1e-7 over length 1), duplicate vertices,
+    // coplanar overlapping copies of the floor, NaN/Inf positions, NaN and
+    // zero-length normals, NaN UVs.
+    g.add_triangle({0, 0.5f, 0}, {0, 0.5f, 0}, {0, 0.5f, 0}, {0, 1, 0}, bad_mat);
+    g.add_triangle({-0.5f, 0.3f, 0}, {0.5f, 0.3f, 0}, {0.5f, 0.3f, 1e-7f}, {0, 1, 0}, bad_mat);
+    g.add_triangle({0.1f, 0.2f, 0.1f}, {0.1f, 0.2f, 0.1f}, {0.3f, 0.2f, 0.1f}, {0, 1, 0}, bad_mat);
+    g.add_quad({-1, 0, -1}, {1, 0, -1}, {1, 0, 1}, {-1, 0, 1}, {0, 1, 0}, bad_mat);
+    g.add_triangle({nan, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 1, 0}, bad_mat);
+    g.add_triangle({inf, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 1, 0}, bad_mat);
+    g.add_triangle({-0.5f, 0.1f, 0.5f}, {0.5f, 0.1f, 0.5f}, {0, 0.1f, -0.5f}, {nan, nan, nan}, bad_mat, true);
+    g.add_triangle({-0.5f, 0.05f, 0.5f}, {0.5f, 0.05f, 0.5f}, {0, 0.05f, -0.5f}, {0, 0, 0}, bad_mat, true);
+    g.set_camera({0, 1, 3}, 0.9f);
+    std::string path = mlt_test::tmp_path("degenerate.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 24, 24);
+    std::string all;
+    for (const auto& w : ls.scene.warnings) all += w + "\n";
+    EXPECT_NE(all.find("NaN/Inf positions dropped"), std::string::npos) << all;
+    EXPECT_NE(all.find("zero-area triangles dropped"), std::string::npos) << all;
+    EXPECT_NE(all.find("zero-length or non-finite normals"), std::string::npos) << all;
+    for (const auto& m : ls.scene.materials) {
+        for (float v : {m.base_color.x, m.base_color.y, m.base_color.z, m.metallic, m.roughness}) {
+            EXPECT_GE(v, 0.0f);
+            EXPECT_LE(v, 1.0f);
+        }
+    }
+    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+        RenderSettings st;
+        st.integrator = integ;
+        st.spp = 32;
+        auto img = mlt_test::render_image(ls, st);
+        EXPECT_TRUE(mlt_test::all_finite(img)) << integ;
+        EXPECT_GT(mlt_test::mean_luminance(img), 0.0) << integ;
+    }
+}
+
+TEST(Degenerate, TinyAndHugeTextures) {
+    mlt_test::ensure_tmp_dir();
+    for (int size : {1, 16384}) {
+        std::string png = mlt_test::tmp_path("tex_" + std::to_string(size) + ".png");
+        {
+            std::vector<float> px((size_t)size * size * 3, 0.5f);
+            write_image(png, size, size, px);
+        }
+        MiniGltf g;
+        int mat = g.add_material("[1,1,1,1]", "0", "1", "[1,1,1]", 1, png.substr(png.rfind('/') + 1));
+        g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
+        g.set_camera({0, 0, 0}, 0.5f);
+        std::string path = mlt_test::tmp_path("tex_" + std::to_string(size) + ".gltf");
+        std::ofstream(path) << g.json();
+        auto ls = mlt_test::load(path, 8, 8);
+        ASSERT_EQ(ls.scene.textures.size(), 1u);
+        EXPECT_EQ(ls.scene.textures[0].width, size);
+        RenderSettings st;
+        st.spp = 2;
+        auto img = mlt_test::render_image(ls, st);
+        ASSERT_TRUE(mlt_test::all_finite(img));
+        // The camera sees only the emissive quad: emission 1 x the texel, linear 0.5
+        // written as sRGB 8-bit (188) and decoded back (0.503).
+        EXPECT_NEAR(img[3 * (4 * 8 + 4)], 0.503f, 0.01f) << size;
+    }
+}
+
+}  // namespace

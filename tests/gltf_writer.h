@@ -1,0 +1,141 @@
+// gltf_writer.h: a tiny glTF 2.0 writer for tests that need geometry the
+// committed scenes do not have (degenerate triangles, NaN attributes,
+// textures). Binary data goes into one base64 data: URI, so NaN and Inf can be
+// stored in attributes even though JSON cannot spell them.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+
+class MiniGltf {
+public:
+    using V3 = std::array<float, 3>;
+    // Factors are JSON text so tests can write out-of-range values (1e999 parses as infinity).
+    int add_material(const std::string& base, const std::string& metallic, const std::string& roughness,
+                     const std::string& emissive = "[0,0,0]", double strength = 1, const std::string& texture = "") {
+        std::ostringstream m;
+        m << "{\"pbrMetallicRoughness\":{\"baseColorFactor\":" << base << ",\"metallicFactor\":" << metallic
+          << ",\"roughnessFactor\":" << roughness;
+        if (!texture.empty()) m << ",\"baseColorTexture\":{\"index\":" << texture_index(texture) << "}";
+        m << "},\"emissiveFactor\":" << emissive;
+        if (!texture.empty()) m << ",\"emissiveTexture\":{\"index\":" << texture_index(texture) << "}";
+        if (strength != 1) m << ",\"extensions\":{\"KHR_materials_emissive_strength\":{\"emissiveStrength\":" << strength << "}}";
+        m << "}";
+        materials_.push_back(m.str());
+        return (int)materials_.size() - 1;
+    }
+    void add_triangle(V3 a, V3 b, V3 c, V3 n, int material, bool with_nan_uv = false) {
+        Prim& p = prims_[material];
+        uint32_t base = (uint32_t)p.pos.size() / 3;
+        for (const V3* v : {&a, &b, &c}) {
+            p.pos.insert(p.pos.end(), v->begin(), v->end());
+            p.nrm.insert(p.nrm.end(), n.begin(), n.end());
+            float u = with_nan_uv ? std::nanf("") : 0.0f;
+            p.uv.push_back(u);
+            p.uv.push_back(u);
+        }
+        for (uint32_t k = 0; k < 3; ++k) p.idx.push_back(base + k);
+    }
+    // Quad a b c d (counter-clockwise seen from the normal side), uv (0,1) (1,1) (1,0) (0,0).
+    void add_quad(V3 a, V3 b, V3 c, V3 d, V3 n, int material) {
+        Prim& p = prims_[material];
+        uint32_t base = (uint32_t)p.pos.size() / 3;
+        const float uvs[8] = {0, 1, 1, 1, 1, 0, 0, 0};
+        int k = 0;
+        for (const V3* v : {&a, &b, &c, &d}) {
+            p.pos.insert(p.pos.end(), v->begin(), v->end());
+            p.nrm.insert(p.nrm.end(), n.begin(), n.end());
+            p.uv.push_back(uvs[2 * k]);
+            p.uv.push_back(uvs[2 * k + 1]);
+            ++k;
+        }
+        for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) p.idx.push_back(base + i);
+    }
+    void set_camera(V3 pos, float yfov) { cam_ = pos; yfov_ = yfov; }
+
+    std::string json() const {
+        std::string buf;
+        std::ostringstream views, accs, prims;
+        int view = 0;
+        auto add_view = [&](const void* data, size_t bytes) {
+            size_t off = buf.size();
+            buf.append((const char*)data, bytes);
+            while (buf.size() % 4) buf.push_back('\0');
+            views << (view ? "," : "") << "{\"buffer\":0,\"byteOffset\":" << off << ",\"byteLength\":" << bytes << "}";
+            return view++;
+        };
+        int acc = 0;
+        bool first = true;
+        for (const auto& [mat, p] : prims_) {
+            size_t nv = p.pos.size() / 3;
+            int vp = add_view(p.pos.data(), p.pos.size() * 4), vn = add_view(p.nrm.data(), p.nrm.size() * 4);
+            int vu = add_view(p.uv.data(), p.uv.size() * 4), vi = add_view(p.idx.data(), p.idx.size() * 4);
+            accs << (acc ? "," : "") << "{\"bufferView\":" << vp << ",\"componentType\":5126,\"count\":" << nv
+                 << ",\"type\":\"VEC3\",\"min\":[-1e30,-1e30,-1e30],\"max\":[1e30,1e30,1e30]}"
+                 << ",{\"bufferView\":" << vn << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC3\"}"
+                 << ",{\"bufferView\":" << vu << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC2\"}"
+                 << ",{\"bufferView\":" << vi << ",\"componentType\":5125,\"count\":" << p.idx.size()
+                 << ",\"type\":\"SCALAR\"}";
+            prims << (first ? "" : ",") << "{\"attributes\":{\"POSITION\":" << acc << ",\"NORMAL\":" << acc + 1
+                  << ",\"TEXCOORD_0\":" << acc + 2 << "},\"indices\":" << acc + 3 << ",\"material\":" << mat << "}";
+            acc += 4;
+            first = false;
+        }
+        std::ostringstream j;
+        j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0,1]}],"
+          << "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"translation\":[" << cam_[0] << "," << cam_[1] << "," << cam_[2]
+          << "]}],\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":" << yfov_ << ",\"znear\":0.01}}],"
+          << "\"meshes\":[{\"primitives\":[" << prims.str() << "]}],\"materials\":[";
+        for (size_t i = 0; i < materials_.size(); ++i) j << (i ? "," : "") << materials_[i];
+        j << "]";
+        if (!images_.empty()) {
+            j << ",\"textures\":[";
+            for (size_t i = 0; i < images_.size(); ++i) j << (i ? "," : "") << "{\"source\":" << i << "}";
+            j << "],\"images\":[";
+            for (size_t i = 0; i < images_.size(); ++i) j << (i ? "," : "") << "{\"uri\":\"" << images_[i] << "\"}";
+            j << "]";
+        }
+        j << ",\"buffers\":[{\"byteLength\":" << buf.size() << ",\"uri\":\"data:application/octet-stream;base64,"
+          << base64(buf) << "\"}],\"bufferViews\":[" << views.str() << "],\"accessors\":[" << accs.str() << "]}";
+        return j.str();
+    }
+
+private:
+    struct Prim {
+        std::vector<float> pos, nrm, uv;
+        std::vector<uint32_t> idx;
+    };
+    std::map<int, Prim> prims_;
+    std::vector<std::string> materials_, images_;
+    V3 cam_{0, 0, 3};
+    float yfov_ = 0.8f;
+
+    int texture_index(const std::string& uri) {
+        for (size_t i = 0; i < images_.size(); ++i)
+            if (images_[i] == uri) return (int)i;
+        images_.push_back(uri);
+        return (int)images_.size() - 1;
+    }
+    static std::string base64(const std::string& in) {
+        static const char* t = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        std::string out;
+        size_t i = 0;
+        for (; i + 2 < in.size(); i += 3) {
+            unsigned v = ((unsigned char)in[i] << 16) | ((unsigned char)in[i + 1] << 8) | (unsigned char)in[i + 2];
+            out += t[v >> 18]; out += t[(v >> 12) & 63]; out += t[(v >> 6) & 63]; out += t[v & 63];
+        }
+        if (i + 1 == in.size()) {
+            unsigned v = (unsigned char)in[i] << 16;
+            out += t[v >> 18]; out += t[(v >> 12) & 63]; out += "==";
+        } else if (i + 2 == in.size()) {
+            unsigned v = ((unsigned char)in[i] << 16) | ((unsigned char)in[i + 1] << 8);
+            out += t[v >> 18]; out += t[(v >> 12) & 63]; out += t[(v >> 6) & 63]; out += '=';
+        }
+        return out;
+    }
+};
