@@ -89,3 +89,47 @@ TEST(Degenerate, TinyAndHugeTextures) {
 }
 
 }  // namespace
+
+namespace {
+
+// A tiny, very bright light (area 1e-8, radiance 1e8) and a huge, dim one
+// (area 1e4 far overhead, radiance 1e-4) in one scene: radiances 1e12 apart.
+// Every integrator gives a finite image whose mean agrees with the path
+// tracer's at a larger budget within 5% (observed: pt +0.9%, pssmlt -0.1%,
+// pmc +2.1% at 512 evaluations per pixel).
+TEST(Degenerate, TinyBrightAndHugeDimLights) {
+    mlt_test::ensure_tmp_dir();
+    MiniGltf g;
+    int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+    g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);           // floor
+    g.add_quad({-2, 0, -2}, {2, 0, -2}, {2, 3, -2}, {-2, 3, -2}, {0, 0, 1}, white);         // back wall
+    int tiny = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1e8);
+    const float h = 0.5e-4f;  // half-size: area (1e-4)^2 = 1e-8
+    g.add_quad({-h, 1, -h}, {h, 1, -h}, {h, 1, h}, {-h, 1, h}, {0, -1, 0}, tiny);
+    int dim = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1e-4);
+    g.add_quad({-50, 20, -50}, {50, 20, -50}, {50, 20, 50}, {-50, 20, 50}, {0, -1, 0}, dim);
+    g.set_camera({0, 1, 4}, 0.9f);
+    std::string path = mlt_test::tmp_path("tiny_huge_lights.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 24, 24);
+    RenderSettings st;
+    st.spp = 2048;
+    st.seed = 11;
+    auto ref = mlt_test::render_image(ls, st);
+    ASSERT_TRUE(mlt_test::all_finite(ref));
+    double ref_lum = mlt_test::mean_luminance(ref);
+    ASSERT_GT(ref_lum, 0);
+    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+        st.integrator = integ;
+        st.spp = 512;
+        st.seed = 3;
+        auto img = mlt_test::render_image(ls, st);
+        EXPECT_TRUE(mlt_test::all_finite(img)) << integ;
+        double lum = mlt_test::mean_luminance(img);
+        std::printf("[tiny+huge lights %s] mean luminance %.5f vs pt reference %.5f (%+.2f%%)\n", integ, lum, ref_lum,
+                    100 * (lum / ref_lum - 1));
+        EXPECT_NEAR(lum / ref_lum, 1.0, 0.05) << integ;
+    }
+}
+
+}  // namespace
