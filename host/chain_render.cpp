@@ -8,9 +8,7 @@
 
 namespace mlt {
 
-double ChainRunShared::elapsed() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
+double ChainRunShared::elapsed() const { return clock.elapsed(); }
 
 bool ChainRunShared::out_of_time(const RenderSettings& st) const {
     return interrupt_flag().load() || (st.time_limit > 0 && elapsed() >= st.time_limit) ||

@@ -25,7 +25,7 @@ struct ChainRunShared {
     int bytes_per_chain = 0, population = 0;
     double build_seconds = 0;
     bool build_cached = true;
-    std::chrono::steady_clock::time_point start;
+    RenderClock clock;                     // started by the first device ready to render
     unsigned long long budget = 0;         // path evaluations allowed (0: until time/interrupt)
     std::atomic<unsigned long long> spent{0};
     double progress = 0;

@@ -56,7 +56,6 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     if (!(st.weight_floor >= 0 && st.weight_floor * MAX_KINDS < 1)) throw InputError("--weight-floor must be in [0, 1/8)");
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
-    sh.start = std::chrono::steady_clock::now();
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
     MutationMixture mix0 = default_mixture(st);
     for (auto& k : mix0.kinds) sh.kind_names.push_back(k.name);
@@ -71,6 +70,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
         BuildStats bs;
         ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
+        sh.clock.start();
         {
             std::lock_guard<std::mutex> lk(sh.mu);
             sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
@@ -89,7 +89,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         double last_gen = 0;
         for (unsigned g = 0;; ++g) {
             // Stop between generations; leave a generation out that would overrun the time limit.
-            if (sh.out_of_time(st)) break;
+            if (g > 0 && sh.out_of_time(st)) break;  // at least one generation
             if (st.time_limit > 0 && g > 0 && sh.elapsed() + 0.5 * last_gen > st.time_limit) break;
             auto t0 = std::chrono::steady_clock::now();
             unsigned key = (unsigned)rng();

@@ -22,7 +22,6 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     size_t npix = (size_t)scene.camera.width * scene.camera.height;
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
-    sh.start = std::chrono::steady_clock::now();
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
     MutationMixture mix = default_mixture(st);
     for (auto& k : mix.kinds) sh.kind_names.push_back(k.name);
@@ -43,6 +42,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
         BuildStats bs;
         ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
+        sh.clock.start();
         unsigned key = st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1);
         std::mt19937 rng(key);
         // Whole passes over the pixels, so the stratified film density is uniform.
@@ -86,7 +86,9 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             last = std::chrono::steady_clock::now();
         };
         int queued = 0;
-        while (!sh.out_of_time(st)) {
+        // At least one step, even when the first launches (PoCL compiles each
+        // kernel then) used up a short --time.
+        for (bool first = true; first || !sh.out_of_time(st); first = false) {
             cp.step(n, 1.0f);
             // Keep a few steps in flight; waiting lets stop requests through.
             if (++queued >= 4) { dev.finish(); queued = 0; }

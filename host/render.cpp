@@ -13,6 +13,21 @@
 
 namespace mlt {
 
+static long long now_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+}
+
+void RenderClock::start() {
+    long long expected = -1;
+    start_ns_.compare_exchange_strong(expected, now_ns());
+}
+
+double RenderClock::elapsed() const {
+    long long s = start_ns_.load();
+    return s < 0 ? 0.0 : (double)(now_ns() - s) * 1e-9;
+}
+
 std::atomic<bool>& interrupt_flag() {
     static std::atomic<bool> flag{false};
     return flag;
@@ -71,7 +86,7 @@ struct PtShared {
     std::atomic<bool> stop{false};
     unsigned long long target = 0;  // 0: until time or interrupt
     double time_limit = 0;
-    Clock::time_point start;
+    RenderClock clock;
     double build_seconds = 0;
     bool build_cached = true;
     std::string error;
@@ -94,6 +109,7 @@ void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
     Buffer film = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
     Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
     std::vector<float> host(npix * 3);
+    sh.clock.start();
     unsigned pending = 0;         // samples in the device film not yet merged
     unsigned spp_pass = 1;
     auto last_flush = Clock::now();
@@ -111,8 +127,10 @@ void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
         pending = 0;
         last_flush = Clock::now();
     };
-    while (!sh.stop.load() && !interrupt_flag().load()) {
-        if (sh.time_limit > 0 && since(sh.start) >= sh.time_limit) break;
+    for (bool first_pass = true; !sh.stop.load() && !interrupt_flag().load(); first_pass = false) {
+        // At least one pass per device, even if its first launch (PoCL compiles
+        // the kernel then) used up a short --time.
+        if (!first_pass && sh.time_limit > 0 && sh.clock.elapsed() >= sh.time_limit) break;
         unsigned long long first = sh.next_sample.fetch_add(spp_pass);
         if (sh.target && first >= sh.target) break;
         unsigned n = sh.target ? (unsigned)std::min<unsigned long long>(spp_pass, sh.target - first) : spp_pass;
@@ -144,7 +162,6 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     const auto& st = ctx.settings;
     sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 ? 0ull : 16ull);
     sh.time_limit = st.time_limit;
-    sh.start = Clock::now();
     std::vector<std::thread> threads;
     std::vector<std::string> errors(ctx.devices.size());
     std::atomic<int> running{(int)ctx.devices.size()};
@@ -170,16 +187,16 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
-                                 : (sh.time_limit > 0 ? since(sh.start) / sh.time_limit : -1.0);
-            ctx.progress(f, since(sh.start));
+                                 : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
+            ctx.progress(f, sh.clock.elapsed());
         }
-        if (ctx.log) ctx.log->tick(since(sh.start), sh.done_samples.load() * npix, snapshot);
+        if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
     }
     for (auto& t : threads) t.join();
-    if (ctx.log) ctx.log->tick(since(sh.start), sh.done_samples.load() * npix, snapshot, true);
+    if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot, true);
     RenderStats rs;
     rs.integrator = "pt";
-    rs.seconds = since(sh.start);
+    rs.seconds = sh.clock.elapsed();
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
     rs.rays = sh.rays.load();
     rs.build_seconds = sh.build_seconds;

@@ -30,6 +30,17 @@ struct RenderStats {
     std::string json() const;
 };
 
+// Wall clock of a render. It starts when the first device has its program and
+// buffers ready, so --time, the progress bar and the error log measure
+// rendering, not program builds (a cold build can take longer than --time).
+class RenderClock {
+public:
+    void start();              // the first call wins
+    double elapsed() const;    // seconds since start(); 0 before it
+private:
+    std::atomic<long long> start_ns_{-1};
+};
+
 // Set by SIGINT; every render loop polls it and stops after the current pass.
 std::atomic<bool>& interrupt_flag();
 void install_interrupt_handler();
