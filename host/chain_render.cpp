@@ -20,6 +20,27 @@ void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
     for (size_t i = 0; i < k.size(); ++i) kinds[i].add(k[i]);
 }
 
+std::unique_ptr<ChainPipeline> ChainRunShared::open_pipeline(RenderContext& ctx, Device& dev) {
+    const RenderSettings& st = ctx.settings;
+    size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
+    int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
+    int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
+    BuildStats bs;
+    auto cp = std::make_unique<ChainPipeline>(dev, ctx.scene, ctx.bvh, st, n, &bs);
+    clock.start();
+    std::lock_guard<std::mutex> lk(mu);
+    build_seconds = std::max(build_seconds, bs.seconds);
+    build_cached &= bs.from_cache;
+    bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp->dims());
+    population += n;
+    return cp;
+}
+
+int whole_passes(long long want, size_t npix) {
+    long long p = (long long)npix;
+    return (int)std::max<long long>(p, (want + p - 1) / p * p);
+}
+
 RenderStats ChainRunShared::stats(const std::string& integrator, const std::string& error) const {
     RenderStats rs;
     rs.integrator = integrator;

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <sstream>
 #include <mutex>
 #include <string>
@@ -33,9 +34,16 @@ struct ChainRunShared {
     double elapsed() const;
     bool out_of_time(const RenderSettings& st) const;
     void merge_kinds(const std::vector<KindTotals>& k);
+    // Builds this device's population (settings.chains or the device default),
+    // records its build time and size, and starts the render clock.
+    std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev);
     // The common part of the integrators' RenderStats.
     RenderStats stats(const std::string& integrator, const std::string& error) const;
 };
+
+// `want` rounded up to whole passes over the pixels (at least one), so seeds
+// stratified over the pixels have a uniform film density.
+int whole_passes(long long want, size_t npix);
 
 // Runs body(device_index, device) on one thread per device; returns the first
 // error. `image` (called under sh.mu) gives the current image for the error log.

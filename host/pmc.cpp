@@ -66,25 +66,16 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     bool any_energy = false;
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
-        int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
-        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
-        BuildStats bs;
-        ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
-        sh.clock.start();
-        {
-            std::lock_guard<std::mutex> lk(sh.mu);
-            sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
-            sh.build_cached &= bs.from_cache;
-            sh.bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp.dims());
-            sh.population += n;
-        }
+        auto pipeline = sh.open_pipeline(ctx, dev);
+        ChainPipeline& cp = *pipeline;
+        int n = cp.chains();
         MutationMixture mix = mix0;
         std::mt19937 rng(st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1));
         // Seeds per generation: enough that energy quanta give ~one chain per
         // `seeds_per_chain` seeds, so the population fills the device.
         // Rounded up to whole passes over the pixels (uniform film density).
         long long want = std::min<long long>((long long)st.seeds_per_chain * n, 1 << 26);
-        int nseed = (int)(((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
+        int nseed = whole_passes(want, npix);
         std::vector<double> local(npix * 3, 0.0);
         double last_gen = 0;
         for (unsigned g = 0;; ++g) {

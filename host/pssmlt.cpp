@@ -38,11 +38,9 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
-        int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
-        int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
-        BuildStats bs;
-        ChainPipeline cp(dev, scene, ctx.bvh, st, n, &bs);
-        sh.clock.start();
+        auto pipeline = sh.open_pipeline(ctx, dev);
+        ChainPipeline& cp = *pipeline;
+        int n = cp.chains();
         unsigned key = st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1);
         std::mt19937 rng(key);
         // Whole passes over the pixels, so the stratified film density is uniform.
@@ -50,17 +48,13 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         // A small sample budget leaves at least half of it to the chains.
         if (sh.budget && st.bootstrap <= 0)
             want = std::min<long long>(want, (long long)(sh.budget / (2 * ctx.devices.size())));
-        int nboot = (int)std::max<long long>(npix, ((want + (long long)npix - 1) / (long long)npix) * (long long)npix);
+        int nboot = whole_passes(want, npix);
         std::vector<float> f = cp.bootstrap(key, 0, nboot);
         double sum = 0;
         for (float x : f) sum += x;
         sh.spent += nboot;
         {
             std::lock_guard<std::mutex> lk(sh.mu);
-            sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
-            sh.build_cached &= bs.from_cache;
-            sh.bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp.dims());
-            sh.population += n;
             boot_sum += sum;
             boot_n += nboot;
         }
