@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <mutex>
 #include <sstream>
@@ -127,7 +128,18 @@ void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
         pending = 0;
         last_flush = Clock::now();
     };
+    // Fault injection for the robustness tests: MLT_FAULT_AFTER_PASSES=N makes the
+    // device fail after N passes, as a lost or out-of-memory device would.
+    const char* fault_env = std::getenv("MLT_FAULT_AFTER_PASSES");
+    long fault_after = fault_env ? std::atol(fault_env) : -1;
+    long passes = 0;
     for (bool first_pass = true; !sh.stop.load() && !interrupt_flag().load(); first_pass = false) {
+        if (fault_after >= 0 && passes++ >= fault_after) {
+            flush();
+            throw DeviceError("injected device fault after " + std::to_string(fault_after) +
+                                  " passes (MLT_FAULT_AFTER_PASSES)",
+                              CL_OUT_OF_RESOURCES);
+        }
         // At least one pass per device, even if its first launch (PoCL compiles
         // the kernel then) used up a short --time.
         if (!first_pass && sh.time_limit > 0 && sh.clock.elapsed() >= sh.time_limit) break;

@@ -107,11 +107,11 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
 }
 
 
-std::string run_mlt(const std::string& args, int* rc) {
+std::string run_mlt(const std::string& args, int* rc, const std::string& env) {
     ensure_tmp_dir();
     static int calls = 0;
     std::string out = tmp_path("run_mlt_" + std::to_string(::getpid()) + "_" + std::to_string(calls++) + ".txt");
-    std::string cmd = std::string("MLT_CACHE_DIR=") + MLT_BINARY_DIR + "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR +
+    std::string cmd = env + " MLT_CACHE_DIR=" + MLT_BINARY_DIR + "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR +
                       "/pocl-cache timeout 300 " + MLT_BINARY_DIR + "/mlt " + args + " > " + out + " 2>&1";
     *rc = std::system(cmd.c_str());
     std::ifstream f(out);

@@ -40,7 +40,7 @@ bool all_finite(const std::vector<float>& v);
 
 // Runs the built `mlt` with `args` (caches in the build folder, a 300 s
 // timeout); returns stdout and stderr together and sets *rc to the exit status.
-std::string run_mlt(const std::string& args, int* rc);
+std::string run_mlt(const std::string& args, int* rc, const std::string& env = "");
 // Lines of `out` that start with "mlt: " (one-line errors; "pssmlt: ..." is not one).
 int error_lines(const std::string& out);
 

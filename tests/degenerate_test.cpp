@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "common.h"
+#include "gltf_internal.h"
 #include "gltf_writer.h"
 
 using namespace mlt;
@@ -130,6 +131,78 @@ TEST(Degenerate, TinyBrightAndHugeDimLights) {
                     100 * (lum / ref_lum - 1));
         EXPECT_NEAR(lum / ref_lum, 1.0, 0.05) << integ;
     }
+}
+
+}  // namespace
+
+namespace {
+
+// Near-specular surfaces in a scene, for every integrator: a metal floor of
+// roughness 0.01 (GGX alpha 1e-4, the sharpest non-delta lobe), 0.001 and 0
+// (both exact mirrors) seen at grazing angles, reflecting a wall and a light.
+// Finite images whose mean agrees with the path tracer at 4x the budget within
+// 5% (observed: within 0.7% for every integrator and roughness).
+TEST(Degenerate, NearSpecularFloorEveryIntegrator) {
+    mlt_test::ensure_tmp_dir();
+    for (const char* rough : {"0.01", "0.001", "0"}) {
+        MiniGltf g;
+        int metal = g.add_material("[0.9,0.9,0.9,1]", "1", rough);
+        int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+        int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 30);
+        g.add_quad({-3, 0, -3}, {-3, 0, 3}, {3, 0, 3}, {3, 0, -3}, {0, 1, 0}, metal);
+        g.add_quad({-3, 0, -3}, {3, 0, -3}, {3, 3, -3}, {-3, 3, -3}, {0, 0, 1}, white);
+        g.add_quad({-0.5f, 1.5f, -2.9f}, {0.5f, 1.5f, -2.9f}, {0.5f, 2.5f, -2.9f}, {-0.5f, 2.5f, -2.9f}, {0, 0, 1}, light);
+        g.set_camera({0, 0.3f, 3}, 0.7f);  // looks along the floor: grazing reflections
+        std::string path = mlt_test::tmp_path(std::string("specular_floor_") + rough + ".gltf");
+        std::ofstream(path) << g.json();
+        auto ls = mlt_test::load(path, 24, 24);
+        RenderSettings st;
+        st.spp = 2048;
+        st.seed = 5;
+        auto ref = mlt_test::render_image(ls, st);
+        ASSERT_TRUE(mlt_test::all_finite(ref)) << rough;
+        double ref_lum = mlt_test::mean_luminance(ref);
+        for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+            st.integrator = integ;
+            st.spp = 512;
+            st.seed = 9;
+            auto img = mlt_test::render_image(ls, st);
+            EXPECT_TRUE(mlt_test::all_finite(img)) << integ << " roughness " << rough;
+            double lum = mlt_test::mean_luminance(img);
+            std::printf("[specular floor roughness %s, %s] mean luminance %.5f vs %.5f (%+.2f%%)\n", rough, integ, lum,
+                        ref_lum, 100 * (lum / ref_lum - 1));
+            EXPECT_NEAR(lum / ref_lum, 1.0, 0.05) << integ << " roughness " << rough;
+        }
+    }
+}
+
+}  // namespace
+
+namespace {
+
+// NaN and Inf material factors cannot be spelled in JSON, but other front ends
+// (or a future binary path) can produce them: the material loader replaces them
+// with the glTF defaults and names them in a warning.
+TEST(Degenerate, NonFiniteMaterialFactorsAreReplaced) {
+    tinygltf::Model m;
+    tinygltf::Material g;
+    g.name = "broken";
+    g.pbrMetallicRoughness.baseColorFactor = {NAN, 0.5, INFINITY, 1};
+    g.pbrMetallicRoughness.metallicFactor = NAN;
+    g.pbrMetallicRoughness.roughnessFactor = -INFINITY;
+    g.emissiveFactor = {NAN, 1, 1};
+    m.materials.push_back(g);
+    Scene s;
+    load_materials(m, "test.gltf", s);
+    ASSERT_GE(s.materials.size(), 1u);
+    const Material& mt = s.materials[0];
+    for (float v : {mt.base_color.x, mt.base_color.y, mt.base_color.z, mt.metallic, mt.roughness, mt.emission.x}) {
+        EXPECT_TRUE(std::isfinite(v));
+        EXPECT_GE(v, 0.0f);
+    }
+    int named = 0;
+    for (const auto& w : s.warnings) named += w.find("not finite") != std::string::npos;
+    EXPECT_GE(named, 4) << "each non-finite factor is named";
 }
 
 }  // namespace

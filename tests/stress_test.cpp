@@ -97,3 +97,57 @@ TEST(Stress, OutOfDeviceMemoryIsAClearError) {
 }
 
 }  // namespace
+
+namespace {
+
+// A device that fails mid-render: the image so far is still written, with a
+// one-line error and a non-zero exit.
+TEST(Stress, DeviceFailureMidRenderWritesThePartialImage) {
+    std::string png = mlt_test::tmp_path("partial.png");
+    std::remove(png.c_str());
+    int rc = 0;
+    std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") +
+                                            " --width 24 --height 24 --spp 100000 --quiet -o " + png,
+                                        &rc, "MLT_FAULT_AFTER_PASSES=3");
+    EXPECT_NE(rc, 0) << out;
+    EXPECT_NE(out.find("injected device fault"), std::string::npos) << out;
+    EXPECT_NE(out.find("(partial)"), std::string::npos) << out;
+    EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
+    int w = 0, h = 0;
+    auto img = read_image(png, &w, &h);
+    EXPECT_EQ(w, 24);
+    EXPECT_TRUE(mlt_test::all_finite(img));
+    EXPECT_GT(mlt_test::mean_luminance(img), 0.1) << "the partial image holds the passes rendered before the fault";
+}
+
+}  // namespace
+
+namespace {
+
+// Chains stuck on an outlier: the longest run of rejections is reported; PMC
+// bounds it by the chain length (every chain restarts from a fresh seed after
+// L mutations), PSSMLT only reports it (a chain at an outlier of F keeps
+// rejecting, large steps included, as Metropolis-Hastings must).
+TEST(Stress, LongestRejectionRunIsReportedAndBoundedForPmc) {
+    for (const char* integ : {"pssmlt", "pmc"}) {
+        std::string json = mlt_test::tmp_path(std::string("stuck_") + integ + ".json");
+        int rc = 0;
+        std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("door.gltf") +
+                                                " --width 32 --height 32 --spp 256 --quiet --chain-length 24 --integrator " +
+                                                integ + " --stats " + json + " -o " + mlt_test::tmp_path("stuck.exr"),
+                                            &rc);
+        ASSERT_EQ(rc, 0) << out;
+        std::ifstream f(json);
+        std::stringstream ss;
+        ss << f.rdbuf();
+        std::string s = ss.str();
+        auto pos = s.find("\"longest_rejection_run\": ");
+        ASSERT_NE(pos, std::string::npos) << s;
+        long run = std::atol(s.c_str() + pos + 25);
+        std::printf("%s: longest rejection run %ld\n", integ, run);
+        EXPECT_GT(run, 0) << integ << ": the door scene makes chains reject";
+        if (std::string(integ) == "pmc") EXPECT_LE(run, 24) << "bounded by --chain-length";
+    }
+}
+
+}  // namespace
