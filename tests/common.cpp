@@ -87,14 +87,9 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
                 path.substr(path.rfind('/') + 1).c_str(), expected, mean, sd, worst);
     // The image mean is an average of n/3 independent pixels: 5 standard errors.
     double tol = 5.0 * sd / std::sqrt(n / 3.0) + 1e-4 * expected;
-    if (integrator == "pmc") {
-        // PMC-ERPT's mean also carries the energy-quantum rounding noise, common to
-        // all pixels: about expected / sqrt(chains started) (measured: 2.004, 1.995,
-        // 1.996 with 117k chains at 8192 spp; ~2.03 with ~3.5k chains at 256 spp).
-        auto pos = rs.extra_json.find("\"chains_started\": ");
-        double chains = pos == std::string::npos ? 1.0 : std::atof(rs.extra_json.c_str() + pos + 18);
-        tol += 5.0 * expected / std::sqrt(std::max(1.0, chains));
-    }
+    // Measured for PMC: 2.004, 1.995, 1.996 with 117k chains at 8192 spp; ~2.03
+    // with ~3.5k chains at 256 spp.
+    tol += pmc_mean_tolerance(rs, expected);
     EXPECT_NEAR(mean, expected, tol);
     // Each pixel within 6 pixel standard deviations (pt), and the spread itself small.
     // Chains splat in correlated runs, so their pixel errors are heavier-tailed
@@ -106,6 +101,13 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
     EXPECT_LT(sd, max_rel_sd * expected) << "much noisier than expected at this budget";
 }
 
+
+double pmc_mean_tolerance(const mlt::RenderStats& rs, double value) {
+    if (rs.integrator != "pmc") return 0.0;
+    auto pos = rs.extra_json.find("\"chains_started\": ");
+    double chains = pos == std::string::npos ? 1.0 : std::atof(rs.extra_json.c_str() + pos + 18);
+    return 5.0 * value / std::sqrt(std::max(1.0, chains));
+}
 
 std::string run_mlt(const std::string& args, int* rc, const std::string& env) {
     ensure_tmp_dir();

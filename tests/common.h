@@ -44,6 +44,10 @@ std::string run_mlt(const std::string& args, int* rc, const std::string& env = "
 // Lines of `out` that start with "mlt: " (one-line errors; "pssmlt: ..." is not one).
 int error_lines(const std::string& out);
 
+// PMC-ERPT's image mean carries the energy-quantum rounding noise, common to all
+// pixels: about value / sqrt(chains started). Returns 5 of those (0 if not pmc).
+double pmc_mean_tolerance(const mlt::RenderStats& rs, double value);
+
 // A furnace variant from tools/make_scenes.py (cube of half-size `scale` centred at `offset`).
 std::string furnace_scene(double albedo, double emission, double scale = 1.0, double offset = 0.0);
 // Renders a furnace at 24x24 and checks the image mean against `expected` (5

@@ -86,6 +86,18 @@ TEST(Degenerate, TinyAndHugeTextures) {
         // The camera sees only the emissive quad: emission 1 x the texel, linear 0.5
         // written as sRGB 8-bit (188) and decoded back (0.503).
         EXPECT_NEAR(img[3 * (4 * 8 + 4)], 0.503f, 0.01f) << size;
+        // The chains on the same texture: finite, and their image mean (b for
+        // PSSMLT, the seeds' for PMC) equal to the texel's value within 2%, plus
+        // PMC's energy-quantum noise (observed +4.3% with ~1000 chains).
+        for (const char* integ : {"pssmlt", "pmc"}) {
+            st.integrator = integ;
+            st.spp = 64;
+            RenderStats rs;
+            auto ci = mlt_test::render_image(ls, st, &rs);
+            EXPECT_TRUE(mlt_test::all_finite(ci)) << integ;
+            EXPECT_NEAR(mlt_test::mean_luminance(ci), 0.503, 0.01 + mlt_test::pmc_mean_tolerance(rs, 0.503))
+                << integ << " " << size;
+        }
     }
 }
 
