@@ -290,4 +290,112 @@ TEST(BsdfStress, FloatAgainstDouble) {
     EXPECT_LT(std::max(worst_pdf, worst_f), 1e-2);
 }
 
+// The sharpest non-delta lobes (roughness 0.01, GGX alpha 1e-4) do not resolve
+// on a sphere-wide grid, so this chi-square bins the sampled directions in the
+// tangent plane of each lobe's centre c (the mirror direction; for a solid
+// dielectric also the refracted one): wi = normalize(c + a t1 + b t2), over a
+// square holding ~99% of a pilot sample (drawn with another seed). Expected
+// counts integrate bsdf_pdf with d(omega) = da db / (1 + a^2 + b^2)^(3/2).
+TEST(BsdfStress, SharpestGlossyLobesChiSquare) {
+    struct Lobe { const char* name; BsdfParams p; float cos_o; };
+    std::vector<Lobe> cases = {{"metal", params(0.9f, 1, 0.01f, 1, 0, true), 0.7f},
+                               {"metal", params(0.9f, 1, 0.01f, 1, 0, true), 0.3f},
+                               {"metal", params(0.9f, 1, 0.01f, 1, 0, true), 0.05f},
+                               {"glass", params(1, 0, 0.01f, 1, 1, false), 0.7f},
+                               {"glass inside", params(1, 0, 0.01f, 1, 1, false), -0.9f}};
+    for (const Lobe& L : cases) {
+        const BsdfParams& p = L.p;
+        ASSERT_FALSE(p.delta);
+        float3 wo = wo_from_cos(L.cos_o);
+        // Lobe centres: mirror, and the refracted direction for a solid dielectric.
+        std::vector<float3> centres = {make_float3(-wo.x, -wo.y, wo.z)};
+        if (bsdf_is_solid(&p)) {
+            float3 w = wo, t;
+            float eta = bsdf_orient(&p, &w, &w);
+            if (refract_local(make_float3(wo.x, wo.y, std::fabs(wo.z)), make_float3(0, 0, 1), eta, &t))
+                centres.push_back(make_float3(t.x, t.y, wo.z < 0 ? -t.z : t.z));
+        }
+        struct Plane { float3 c, t1, t2; double R = 0; };
+        std::vector<Plane> planes;
+        for (float3 c : centres) {
+            Plane pl;
+            pl.c = c;
+            make_frame(c, &pl.t1, &pl.t2);
+            planes.push_back(pl);
+        }
+        // The plane a direction belongs to (same side of the surface as its centre).
+        auto locate = [&](float3 wi, double* a, double* b) -> int {
+            for (size_t k = 0; k < planes.size(); ++k) {
+                const Plane& pl = planes[k];
+                double z = dot(wi, pl.c);
+                if (z <= 0 || (wi.z > 0) != (pl.c.z > 0)) continue;
+                *a = dot(wi, pl.t1) / z;
+                *b = dot(wi, pl.t2) / z;
+                return (int)k;
+            }
+            return -1;
+        };
+        auto pilot = device_samples(p, wo, 40000, 77);
+        std::vector<std::vector<double>> ext(planes.size());
+        for (int i = 0; i < 40000; ++i) {
+            int flags = (int)pilot[2 * i + 1].w;
+            double a, b;
+            int k = (flags & 2) && !(flags & 1) ? locate(make_float3(pilot[2 * i].x, pilot[2 * i].y, pilot[2 * i].z), &a, &b) : -1;
+            if (k >= 0) ext[k].push_back(std::max(std::fabs(a), std::fabs(b)));
+        }
+        for (size_t k = 0; k < planes.size(); ++k) {
+            ASSERT_GT(ext[k].size(), 500u) << L.name << " lobe " << k;
+            std::sort(ext[k].begin(), ext[k].end());
+            planes[k].R = ext[k][(size_t)(0.99 * ext[k].size())];
+        }
+        const int nb = 24, sub = 32, n = 300000;
+        auto smp = device_samples(p, wo, n, 1);
+        std::vector<double> obs(planes.size() * nb * nb, 0), ex(obs.size(), 0);
+        double outside = 0, valid = 0;
+        for (int i = 0; i < n; ++i) {
+            int flags = (int)smp[2 * i + 1].w;
+            if (!(flags & 2) || (flags & 1)) continue;
+            valid += 1;
+            double a, b;
+            int k = locate(make_float3(smp[2 * i].x, smp[2 * i].y, smp[2 * i].z), &a, &b);
+            double R = k >= 0 ? planes[k].R : 0;
+            if (k < 0 || std::fabs(a) >= R || std::fabs(b) >= R) { outside += 1; continue; }
+            int ia = std::min(nb - 1, (int)((a + R) / (2 * R) * nb)), ib = std::min(nb - 1, (int)((b + R) / (2 * R) * nb));
+            obs[(k * nb + ia) * nb + ib] += 1;
+        }
+        double inside_exp = 0;
+        for (size_t k = 0; k < planes.size(); ++k) {
+            const Plane& pl = planes[k];
+            double cell = 2 * pl.R / nb;
+            for (int ia = 0; ia < nb; ++ia)
+                for (int ib = 0; ib < nb; ++ib) {
+                    double acc = 0;
+                    for (int u = 0; u < sub; ++u)
+                        for (int v = 0; v < sub; ++v) {
+                            double a = -pl.R + cell * (ia + (u + 0.5) / sub), b = -pl.R + cell * (ib + (v + 0.5) / sub);
+                            float3 d = normalize(pl.c + pl.t1 * (float)a + pl.t2 * (float)b);
+                            acc += bsdf_pdf(&p, wo, d) / std::pow(1 + a * a + b * b, 1.5);
+                        }
+                    double e = acc * cell * cell / (sub * sub) * n;
+                    ex[(k * nb + ia) * nb + ib] = e;
+                    inside_exp += e;
+                }
+        }
+        double chi2 = 0, po = 0, pe = 0;
+        int dof = 0;
+        for (size_t i = 0; i < obs.size(); ++i) {
+            if (ex[i] < 5) { po += obs[i]; pe += ex[i]; continue; }
+            chi2 += (obs[i] - ex[i]) * (obs[i] - ex[i]) / ex[i];
+            ++dof;
+        }
+        // The rest of the continuous mass (outside the squares, or never reached) as one bin.
+        double out_exp = valid - inside_exp;
+        if (out_exp >= 5) { chi2 += (outside - out_exp) * (outside - out_exp) / out_exp; ++dof; }
+        if (pe >= 5) { chi2 += (po - pe) * (po - pe) / pe; ++dof; }
+        double pv = chi2_pvalue(chi2, dof - 1);
+        std::printf("[alpha 1e-4 %s cos %.2f] %zu lobe(s), chi2 %.1f dof %d p %.3g, in squares %.4f of expected %.4f\n",
+                    L.name, L.cos_o, planes.size(), chi2, dof - 1, pv, (valid - outside) / valid, inside_exp / valid);
+        EXPECT_GT(pv, 1e-3) << L.name << " cos " << L.cos_o;
+    }
+}
 }  // namespace
