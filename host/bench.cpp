@@ -16,6 +16,7 @@
 #include "gpu_scene.h"
 #include "render.h"
 #include "scene.h"
+#include "shared/camera.h"
 
 namespace mlt {
 
@@ -29,13 +30,6 @@ struct RayBatch {
     std::vector<float4> rays;  // origin+tmax, direction
     bool any_hit = false;
 };
-
-float3 camera_dir(const Camera& c, float fx, float fy) {
-    float sx = (2.0f * fx / c.width - 1.0f) * c.tan_half_fov_y * c.aspect;
-    float sy = (1.0f - 2.0f * fy / c.height) * c.tan_half_fov_y;
-    float3 f = {c.forward.x, c.forward.y, c.forward.z}, r = {c.right.x, c.right.y, c.right.z}, u = {c.up.x, c.up.y, c.up.z};
-    return normalize(f + r * sx + u * sy);
-}
 
 // The same three ray sets for our kernel and for Embree.
 std::vector<RayBatch> make_rays(const Scene& s, const FlatBvh& bvh, const EmbreeScene& ref, size_t n) {
@@ -51,7 +45,7 @@ std::vector<RayBatch> make_rays(const Scene& s, const FlatBvh& bvh, const Embree
         // Primary rays in scanline order over a grid finer than the image when n > W*H.
         size_t pix = i % ((size_t)c.width * c.height);
         float fx = pix % c.width + U(rng), fy = pix / c.width + U(rng);
-        float3 d = camera_dir(c, fx, fy);
+        float3 d = camera_direction(c, fx, fy);
         out[0].rays.push_back(make_float4(c.position.x, c.position.y, c.position.z, INFINITY));
         out[0].rays.push_back(make_float4(d.x, d.y, d.z, 0));
         float o[3];

@@ -5,6 +5,7 @@
 #include "shared/types.h"
 #include "shared/sampling.h"
 #include "shared/bsdf.h"
+#include "shared/camera.h"
 #include "bvh.h"
 
 #define SCENE_PARAMS                                                                     \
@@ -63,12 +64,6 @@ static inline int scene_occluded(const Scene* s, float3 o, float3 d, float tmax)
     return bvh_traverse(s->nodes, s->tris, &r, &h, 1);
 }
 
-/* Camera ray through continuous film position (fx, fy) in pixels, y down. */
-static inline float3 camera_direction(const __global Camera* c, float fx, float fy) {
-    float sx = (2.0f * fx / (float)c->width - 1.0f) * c->tan_half_fov_y * c->aspect;
-    float sy = (1.0f - 2.0f * fy / (float)c->height) * c->tan_half_fov_y;
-    return normalize(c->forward.xyz + c->right.xyz * sx + c->up.xyz * sy);
-}
 
 #ifdef HAS_TEXTURES
 static inline float srgb_to_linear(float c) {

@@ -61,11 +61,6 @@ std::vector<float4> device_samples(const BsdfParams& p, float3 wo, int n, unsign
     return out;
 }
 
-// Upper tail of chi-square with k dof (Wilson-Hilferty normal approximation).
-double chi2_pvalue(double x, int k) {
-    double z = (std::cbrt(x / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
-    return 0.5 * std::erfc(z / std::sqrt(2.0));
-}
 
 const int kZ = 20, kPhi = 40, kSub = 24;  // bins over the sphere in (cos theta, phi): equal solid angle
 
@@ -144,7 +139,7 @@ TEST_P(BsdfLobe, ChiSquareAndConsistency) {
     if (pool_e >= 5) { chi2 += (pool_o - pool_e) * (pool_o - pool_e) / pool_e; ++dof; }
     else EXPECT_LT(pool_o, 25) << "samples fell where the pdf is ~0";
     ASSERT_GT(dof, 0);
-    double p = chi2_pvalue(chi2, dof);
+    double p = mlt_test::chi2_pvalue(chi2, dof);
     std::printf("[%s] chi2 %.1f dof %d p %.3g; delta %.4f invalid %.4f; max weight error %.2g\n", c.name, chi2, dof,
                 p, (double)n_delta / n, (double)n_invalid / n, max_werr);
     // 12 cases: significance 1e-3 per case keeps a false alarm below ~1%; the
@@ -392,7 +387,7 @@ TEST(BsdfStress, SharpestGlossyLobesChiSquare) {
         double out_exp = valid - inside_exp;
         if (out_exp >= 5) { chi2 += (outside - out_exp) * (outside - out_exp) / out_exp; ++dof; }
         if (pe >= 5) { chi2 += (po - pe) * (po - pe) / pe; ++dof; }
-        double pv = chi2_pvalue(chi2, dof - 1);
+        double pv = mlt_test::chi2_pvalue(chi2, dof - 1);
         std::printf("[alpha 1e-4 %s cos %.2f] %zu lobe(s), chi2 %.1f dof %d p %.3g, in squares %.4f of expected %.4f\n",
                     L.name, L.cos_o, planes.size(), chi2, dof - 1, pv, (valid - outside) / valid, inside_exp / valid);
         EXPECT_GT(pv, 1e-3) << L.name << " cos " << L.cos_o;

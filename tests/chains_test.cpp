@@ -14,10 +14,6 @@ using namespace mlt;
 
 namespace {
 
-double chi2_pvalue(double x, int k) {  // Wilson-Hilferty
-    double z = (std::cbrt(x / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
-    return 0.5 * std::erfc(z / std::sqrt(2.0));
-}
 
 struct Stages {
     Device& dev = mlt_test::device();
@@ -112,7 +108,7 @@ TEST(Chains, SmallStepIsSymmetricAndStaysInUnitInterval) {
     int dof = 0;
     for (int b = 0; b < bins; ++b)
         if (pos[b] + neg[b] > 10) { chi2 += (pos[b] - neg[b]) * (pos[b] - neg[b]) / (pos[b] + neg[b]); ++dof; }
-    double p = chi2_pvalue(chi2, dof);
+    double p = mlt_test::chi2_pvalue(chi2, dof);
     std::printf("small step symmetry: chi2 %.1f dof %d p %.3g\n", chi2, dof, p);
     EXPECT_GT(p, 1e-3);
     // The step sizes are within [lo, hi] (before wrapping).
@@ -141,7 +137,7 @@ TEST(Chains, MixtureSelectionMatchesWeights) {
         chi2 += (count[k] - e) * (count[k] - e) / e;
         std::printf("kind %d: %.4f (weight %.2f)\n", k, count[k] / n, m.weights[k]);
     }
-    EXPECT_GT(chi2_pvalue(chi2, 3), 1e-3);
+    EXPECT_GT(mlt_test::chi2_pvalue(chi2, 3), 1e-3);
 }
 
 // Acceptance frequencies match min(1, F'/F); expected-value records carry a and
@@ -226,7 +222,7 @@ TEST(Chains, MetropolisHastingsOneDimensionalGaussian) {
         ++dof;
     }
     if (pe > 0) { chi2 += (po - pe) * (po - pe) / std::max(pe, 1.0); ++dof; }
-    double p = chi2_pvalue(chi2, dof);
+    double p = mlt_test::chi2_pvalue(chi2, dof);
     std::printf("1-D MH: chi2 %.1f dof %d p %.3g\n", chi2, dof, p);
     EXPECT_GT(p, 1e-3);
 }

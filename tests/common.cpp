@@ -102,6 +102,11 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
 }
 
 
+double chi2_pvalue(double x, int k) {
+    double z = (std::cbrt(x / k) - (1.0 - 2.0 / (9.0 * k))) / std::sqrt(2.0 / (9.0 * k));
+    return 0.5 * std::erfc(z / std::sqrt(2.0));
+}
+
 double pmc_mean_tolerance(const mlt::RenderStats& rs, double value) {
     if (rs.integrator != "pmc") return 0.0;
     auto pos = rs.extra_json.find("\"chains_started\": ");

@@ -37,6 +37,8 @@ std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, ml
 double rel_mse(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
 bool all_finite(const std::vector<float>& v);
+// Upper tail of chi-square with k degrees of freedom (Wilson-Hilferty approximation).
+double chi2_pvalue(double x, int k);
 
 // Runs the built `mlt` with `args` (caches in the build folder, a 300 s
 // timeout); returns stdout and stderr together and sets *rc to the exit status.
