@@ -15,6 +15,7 @@
 #include "film.h"
 #include "gpu_scene.h"
 #include "render.h"
+#include "resample.h"
 #include "scene.h"
 #include "shared/camera.h"
 
@@ -32,7 +33,7 @@ struct RayBatch {
 };
 
 // The same three ray sets for our kernel and for Embree.
-std::vector<RayBatch> make_rays(const Scene& s, const FlatBvh& bvh, const EmbreeScene& ref, size_t n) {
+std::vector<RayBatch> make_rays(const Scene& s, const EmbreeScene& ref, size_t n) {
     std::mt19937 rng(17);
     std::uniform_real_distribution<float> U(0.0f, 1.0f);
     std::vector<RayBatch> out(3);
@@ -80,7 +81,6 @@ std::vector<RayBatch> make_rays(const Scene& s, const FlatBvh& bvh, const Embree
         out[2].rays.push_back(make_float4(p[0], p[1], p[2], 0.999f * len));
         out[2].rays.push_back(make_float4(dd[0] / len, dd[1] / len, dd[2] / len, 0));
     }
-    (void)bvh;
     return out;
 }
 
@@ -230,7 +230,7 @@ int run_bench(const BenchSettings& b) {
                         cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
 
             const size_t nrays = 1 << 20;
-            auto batches = make_rays(s, bvh, ref, nrays);
+            auto batches = make_rays(s, ref, nrays);
             Program& tp = dev.program("trace.cl", "");
             std::printf("%-22s %14s %14s %14s %8s\n", "rays", "ours", "embree 1", "embree 1M", "ours/1");
             std::ostringstream rj;
@@ -256,17 +256,9 @@ int run_bench(const BenchSettings& b) {
             ChainPipeline cp(dev, s, bvh, cs, n, &cb);
             std::vector<float> f = cp.bootstrap(1, 0, std::max(n, b.width * b.height));
             std::mt19937 rng(3);
-            std::vector<unsigned> starts;
-            double sum = 0;
-            for (float x : f) sum += x;
-            if (sum > 0) {
-                std::vector<double> cdf;
-                // In proportion to F (systematic), as the integrators do.
-                double step = sum / n, next = 0.5 * step, acc = 0;
-                for (size_t i = 0; i < f.size() && (int)starts.size() < n; ++i)
-                    for (acc += f[i]; next < acc && (int)starts.size() < n; next += step) starts.push_back((unsigned)i);
-            }
-            while ((int)starts.size() < n) starts.push_back(0);
+            // Starts in proportion to F, as the integrators do (all at sample 0 if none carries light).
+            std::vector<unsigned> starts = resample_systematic(f, n, rng);
+            starts.resize(n, 0u);
             cp.seed(starts, 1, 2);
             cp.set_mixture(default_mixture(cs));
             double t[4] = {0, 0, 0, 0};

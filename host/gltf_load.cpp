@@ -199,15 +199,13 @@ struct Loader {
             float* N[3] = {&sh.n0.x, &sh.n1.x, &sh.n2.x};
             for (int k = 0; k < 3; ++k) {
                 double n[3] = {cr[0] / area2, cr[1] / area2, cr[2] / area2};
-                bool from_face = true;
                 if (!nrm.empty()) {
                     double w[3];
                     mat_vector(nm, &nrm[3 * v[k]], w);
                     double l = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-                    if (l > 0 && std::isfinite(l)) { for (int c = 0; c < 3; ++c) n[c] = w[c] / l; from_face = false; }
+                    if (l > 0 && std::isfinite(l)) { for (int c = 0; c < 3; ++c) n[c] = w[c] / l; }
                     else warn_once(where + ": zero-length or non-finite normals replaced by the face normal");
                 }
-                (void)from_face;
                 for (int c = 0; c < 3; ++c) N[k][c] = (float)n[c];
                 if (!uv.empty()) {
                     for (int c = 0; c < 2; ++c) {
@@ -315,7 +313,7 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
         if (!supported.count(e)) s.warnings.push_back(path + ": extension " + e + " is not supported; ignored");
 
     load_materials(model, path, s);
-    Loader L{model, s, path, (int)s.materials.size() - 1};
+    Loader L{model, s, path, (int)s.materials.size() - 1, 0, 0, {}};
     int scene = model.defaultScene >= 0 ? model.defaultScene : 0;
     if (!model.scenes.empty()) {
         if (scene >= (int)model.scenes.size()) throw InputError(path + ": default scene " + std::to_string(scene) + " does not exist");

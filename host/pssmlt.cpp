@@ -65,7 +65,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         cp.seed(starts, key, key ^ 0x68e31da4u);
         cp.set_mixture(mix);
         std::vector<double> local(npix * 3, 0.0);
-        unsigned long long mine = 0, pending = 0;
+        unsigned long long pending = 0;
         auto last = std::chrono::steady_clock::now();
         // The device's 32-bit ray counter must not wrap between flushes.
         unsigned long long max_pending = 1500000000ull / (2ull * (st.max_depth + 1));
@@ -86,7 +86,6 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             cp.step(n, 1.0f);
             // Keep a few steps in flight; waiting lets stop requests through.
             if (++queued >= 4) { dev.finish(); queued = 0; }
-            mine += n;
             pending += n;
             sh.spent += n;
             if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last).count() > 1.0 ||
@@ -98,7 +97,6 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.rays += cp.rays();
         sh.longest_run = std::max(sh.longest_run, lr);
-        (void)mine;
     }, [&] {
         Film f(film.width, film.height);
         image_of(f);
