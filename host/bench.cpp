@@ -14,6 +14,7 @@
 #include "error.h"
 #include "film.h"
 #include "gpu_scene.h"
+#include "population.h"
 #include "render.h"
 #include "resample.h"
 #include "scene.h"
@@ -188,6 +189,56 @@ double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bo
     return rs.samples / rs.seconds;
 }
 
+struct ChainBench {
+    int chains = 0;
+    size_t bytes_per_chain = 0;
+    double fused_mps = 0, staged_mps = 0, stage_ms[4] = {0, 0, 0, 0}, profiled_fraction = 0;
+};
+
+// A PSSMLT population as the integrator would run it for 30 s at max depth
+// `depth`: seeded from a bootstrap in proportion to F, default mixture.
+ChainBench chain_bench(Device& dev, const Scene& s, const FlatBvh& bvh, const BenchSettings& b, int depth,
+                       double path_rate) {
+    RenderSettings cs;
+    cs.max_depth = depth;
+    BuildStats cb;
+    ChainPipeline cp(dev, s, bvh, cs, chain_rng_key(1, 0), &cb);
+    ChainBench r;
+    r.bytes_per_chain = ChainPipeline::bytes_per_chain(cp.dims());
+    PopulationRule rule = population_rule(dev.info(), cp.work_group(), r.bytes_per_chain);
+    r.chains = pssmlt_chains(rule, kMutationRateOfPathRate * path_rate * 30.0);
+    int n = r.chains;
+    cp.set_population(n);
+    std::vector<float> f = cp.bootstrap(0, 0, std::max(100 * n, b.width * b.height));
+    std::mt19937 rng(3);
+    std::vector<unsigned> starts = resample_systematic(f, n, rng);
+    starts.resize(n, 0u);  // all at sample 0 if none carries light
+    cp.seed(starts, 0);
+    cp.set_mixture(default_mixture(cs));
+    cp.run(n, 1, 1.0f);  // PoCL compiles a kernel at its first launch
+    cp.step(n, 1.0f);
+    dev.finish();
+    double t[4] = {0, 0, 0, 0};
+    int steps = 0;
+    auto t0 = Clock::now();
+    do { cp.step(n, 1.0f, t); ++steps; } while (since(t0) < b.seconds / 2);
+    double wall = since(t0);
+    for (int k = 0; k < 4; ++k) r.stage_ms[k] = 1e3 * t[k] / steps;
+    r.profiled_fraction = (t[0] + t[1] + t[2] + t[3]) / wall;
+    auto t1 = Clock::now();
+    int staged = 0;
+    do { cp.step(n, 1.0f); ++staged; if (staged % 4 == 0) dev.finish(); } while (since(t1) < b.seconds / 2);
+    dev.finish();
+    r.staged_mps = (double)staged * n / since(t1);
+    // Fused launches of ~30 ms, as the integrator sizes them.
+    int k = std::max(1, (int)(0.03 * kMutationRateOfPathRate * path_rate / n));
+    auto t2 = Clock::now();
+    long long fused = 0;
+    do { cp.run(n, k, 1.0f); dev.finish(); fused += (long long)n * k; } while (since(t2) < b.seconds);
+    r.fused_mps = fused / since(t2);
+    return r;
+}
+
 }  // namespace
 
 int run_bench(const BenchSettings& b) {
@@ -247,45 +298,29 @@ int run_bench(const BenchSettings& b) {
             double gen = pt_samples_per_second(dev, s, bvh, true, b.seconds, b.max_depth, &bs_gen);
             std::printf("path samples/s: specialised %.3g, generic %.3g (specialised/generic %.2f)\n", spec, gen, spec / gen);
 
-            // Chain pipeline: stage times from profiling events.
-            RenderSettings cs;
-            cs.max_depth = b.max_depth;
-            int dims = CAMERA_DIMS + PATH_DIMS * cs.max_depth;
-            int n = ChainPipeline::default_chains(dev.info(), dims, (size_t)b.width * b.height);
-            BuildStats cb;
-            ChainPipeline cp(dev, s, bvh, cs, n, &cb);
-            std::vector<float> f = cp.bootstrap(1, 0, std::max(n, b.width * b.height));
-            std::mt19937 rng(3);
-            // Starts in proportion to F, as the integrators do (all at sample 0 if none carries light).
-            std::vector<unsigned> starts = resample_systematic(f, n, rng);
-            starts.resize(n, 0u);
-            cp.seed(starts, 1, 2);
-            cp.set_mixture(default_mixture(cs));
-            double t[4] = {0, 0, 0, 0};
-            int steps = 0;
-            auto t0 = Clock::now();
-            do { cp.step(n, 1.0f, t); ++steps; } while (since(t0) < b.seconds);
-            double wall = since(t0);
-            cp.step(n, 1.0f);  // unprofiled steps for the throughput
-            dev.finish();
-            auto t1 = Clock::now();
-            int steps2 = 0;
-            do { cp.step(n, 1.0f); ++steps2; if (steps2 % 4 == 0) dev.finish(); } while (since(t1) < b.seconds);
-            dev.finish();
-            double mps = (double)steps2 * n / since(t1);
-            double tot = t[0] + t[1] + t[2] + t[3];
-            std::printf("chains: %d x %zu bytes, %.3g mutations/s; per step: mutate %.2f ms, evaluate %.2f ms, accept %.2f "
-                        "ms, splat %.2f ms (%.0f%% of profiled wall time)\n",
-                        n, ChainPipeline::bytes_per_chain(dims), mps, 1e3 * t[0] / steps, 1e3 * t[1] / steps,
-                        1e3 * t[2] / steps, 1e3 * t[3] / steps, 100.0 * tot / wall);
+            // Chain pipeline at the default population for a 30 s render: stage
+            // times (profiling events, staged kernels) and mutations/s of the
+            // fused launches the integrators use, at max depth 8 and 64.
+            ChainBench c8 = chain_bench(dev, s, bvh, b, 8, spec);
+            ChainBench c64 = chain_bench(dev, s, bvh, b, 64, spec);
+            const ChainBench& cm = b.max_depth == 8 ? c8 : (b.max_depth == 64 ? c64 : chain_bench(dev, s, bvh, b, b.max_depth, spec));
+            std::printf("chains at depth %d: %d x %zu bytes, %.3g mutations/s (staged %.3g); per step: mutate %.2f ms, "
+                        "evaluate %.2f ms, accept %.2f ms, splat %.2f ms (%.0f%% of profiled wall time)\n",
+                        b.max_depth, cm.chains, cm.bytes_per_chain, cm.fused_mps, cm.staged_mps, cm.stage_ms[0],
+                        cm.stage_ms[1], cm.stage_ms[2], cm.stage_ms[3], cm.profiled_fraction * 100);
+            std::printf("chain mutations/s: depth 8 %.3g, depth 64 %.3g (ratio %.2f); bytes per chain %zu / %zu\n",
+                        c8.fused_mps, c64.fused_mps, c8.fused_mps / c64.fused_mps, c8.bytes_per_chain, c64.bytes_per_chain);
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
                << ", \"rays\": [" << rj.str() << "], \"build_cold_s\": " << cold.seconds
                << ", \"build_cached_s\": " << cached.seconds << ", \"build_generic_cold_s\": " << gen_cold.seconds
                << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen
-               << ", \"chains\": " << n << ", \"bytes_per_chain\": " << ChainPipeline::bytes_per_chain(dims)
-               << ", \"mutations_per_s\": " << mps << ", \"stage_ms\": {\"mutate\": " << 1e3 * t[0] / steps
-               << ", \"evaluate\": " << 1e3 * t[1] / steps << ", \"accept\": " << 1e3 * t[2] / steps
-               << ", \"splat\": " << 1e3 * t[3] / steps << "}}";
+               << ", \"chains\": " << cm.chains << ", \"bytes_per_chain\": " << cm.bytes_per_chain
+               << ", \"mutations_per_s\": " << cm.fused_mps << ", \"staged_mutations_per_s\": " << cm.staged_mps
+               << ", \"mutations_per_s_depth8\": " << c8.fused_mps << ", \"mutations_per_s_depth64\": " << c64.fused_mps
+               << ", \"bytes_per_chain_depth8\": " << c8.bytes_per_chain
+               << ", \"bytes_per_chain_depth64\": " << c64.bytes_per_chain << ", \"stage_ms\": {\"mutate\": "
+               << cm.stage_ms[0] << ", \"evaluate\": " << cm.stage_ms[1] << ", \"accept\": " << cm.stage_ms[2]
+               << ", \"splat\": " << cm.stage_ms[3] << "}}";
             first_scene = false;
         }
         js << "\n    ]}";

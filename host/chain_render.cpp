@@ -20,20 +20,22 @@ void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
     for (size_t i = 0; i < k.size(); ++i) kinds[i].add(k[i]);
 }
 
-std::unique_ptr<ChainPipeline> ChainRunShared::open_pipeline(RenderContext& ctx, Device& dev) {
-    const RenderSettings& st = ctx.settings;
-    size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
-    int dims = CAMERA_DIMS + PATH_DIMS * st.max_depth;
-    int n = st.chains > 0 ? st.chains : ChainPipeline::default_chains(dev.info(), dims, npix);
+std::unique_ptr<ChainPipeline> ChainRunShared::open_pipeline(RenderContext& ctx, Device& dev, int di) {
     BuildStats bs;
-    auto cp = std::make_unique<ChainPipeline>(dev, ctx.scene, ctx.bvh, st, n, &bs);
+    auto cp = std::make_unique<ChainPipeline>(dev, ctx.scene, ctx.bvh, ctx.settings, chain_rng_key(ctx.settings.seed, di),
+                                              &bs);
     clock.start();
     std::lock_guard<std::mutex> lk(mu);
     build_seconds = std::max(build_seconds, bs.seconds);
     build_cached &= bs.from_cache;
-    bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp->dims());
-    population += n;
     return cp;
+}
+
+void ChainRunShared::set_population(ChainPipeline& cp, int n) {
+    cp.set_population(n);
+    std::lock_guard<std::mutex> lk(mu);
+    bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp.dims());
+    population += n;
 }
 
 int whole_passes(long long want, size_t npix) {

@@ -34,9 +34,11 @@ struct ChainRunShared {
     double elapsed() const;
     bool out_of_time(const RenderSettings& st) const;
     void merge_kinds(const std::vector<KindTotals>& k);
-    // Builds this device's population (settings.chains or the device default),
-    // records its build time and size, and starts the render clock.
-    std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev);
+    // Builds device `di`'s pipeline (no population yet), records its build
+    // time and starts the render clock.
+    std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev, int di);
+    // Allocates the population of a pipeline and records its size.
+    void set_population(ChainPipeline& cp, int n);
     // The common part of the integrators' RenderStats.
     RenderStats stats(const std::string& integrator, const std::string& error) const;
 };

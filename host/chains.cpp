@@ -5,10 +5,23 @@
 #include <sstream>
 
 #include "error.h"
+#include "shared/mutation.h"
 
 namespace mlt {
 
-MutationParams MutationMixture::params(int dims) const {
+double MutationKind::sigma() const { return std::sqrt(std::ldexp((double)var_units, -VAR_UNIT_BITS)); }
+
+MutationKind small_step_kind(double sigma) {
+    MutationKind k;
+    double units = std::round(std::ldexp(sigma * sigma, VAR_UNIT_BITS));
+    k.var_units = (unsigned)std::clamp(units, 1.0, 4294967295.0);
+    char name[64];
+    std::snprintf(name, sizeof name, "small[%.3g]", k.sigma());
+    k.name = name;
+    return k;
+}
+
+MutationParams MutationMixture::params() const {
     MutationParams p{};
     p.jump_cap2 = jump_cap * jump_cap;
     MLT_CHECK(!kinds.empty() && kinds.size() <= MAX_KINDS && weights.size() == kinds.size(), "mixture size");
@@ -16,32 +29,42 @@ MutationParams MutationMixture::params(int dims) const {
     for (size_t k = 0; k < kinds.size(); ++k) {
         acc += weights[k];
         p.cdf[k] = (float)acc;
-        p.lo[k] = kinds[k].lo;
-        p.hi[k] = kinds[k].hi;
+        p.var_units[k] = kinds[k].var_units;
     }
     p.cdf[kinds.size() - 1] = 1.0f;
     for (size_t k = kinds.size(); k < MAX_KINDS; ++k) p.cdf[k] = 1.0f;
     p.num_kinds = (int)kinds.size();
-    p.dims = dims;
     return p;
+}
+
+// "0.01" or "1/128".
+static bool parse_sigma(const std::string& tok, double* out) {
+    char* e = nullptr;
+    auto slash = tok.find('/');
+    if (slash == std::string::npos) {
+        *out = std::strtod(tok.c_str(), &e);
+        return !tok.empty() && *e == 0;
+    }
+    std::string num = tok.substr(0, slash), den = tok.substr(slash + 1);
+    char* e2 = nullptr;
+    double a = std::strtod(num.c_str(), &e), b = std::strtod(den.c_str(), &e2);
+    if (num.empty() || den.empty() || *e || *e2 || !(b != 0)) return false;
+    *out = a / b;
+    return true;
 }
 
 MutationMixture default_mixture(const RenderSettings& st) {
     MutationMixture m;
-    m.kinds.push_back({"large", 0, 0});
+    m.kinds.push_back({"large", 0});
     std::stringstream ss(st.small_steps);
     std::string tok;
     while (std::getline(ss, tok, ',')) {
-        auto c = tok.find(':');
-        char* e1 = nullptr;
-        char* e2 = nullptr;
-        double lo = c == std::string::npos ? 0 : std::strtod(tok.substr(0, c).c_str(), &e1);
-        double hi = c == std::string::npos ? 0 : std::strtod(tok.substr(c + 1).c_str(), &e2);
-        if (c == std::string::npos || *e1 || *e2 || !(lo > 0 && hi > lo && hi < 0.5))
-            throw InputError("--small-steps '" + st.small_steps + "': expected lo:hi pairs with 0 < lo < hi < 0.5");
-        char name[64];
-        std::snprintf(name, sizeof name, "small[%g,%g]", lo, hi);
-        m.kinds.push_back({name, (float)lo, (float)hi});
+        double sigma = 0;
+        // sigma^2 in 2^-36 units must be at least one unit and fit 32 bits: 3.8e-6 <= sigma < 0.25.
+        if (!parse_sigma(tok, &sigma) || !(sigma >= 4e-6 && sigma < 0.25))
+            throw InputError("--small-steps '" + st.small_steps +
+                             "': expected standard deviations s,s,... (a number or 1/N) with 4e-6 <= s < 0.25");
+        m.kinds.push_back(small_step_kind(sigma));
     }
     if (m.kinds.size() < 2 || m.kinds.size() > MAX_KINDS)
         throw InputError("--small-steps: between 1 and " + std::to_string(MAX_KINDS - 1) + " small-step kinds");
@@ -61,46 +84,66 @@ void KindTotals::add(const KindTotals& o) {
     sum_jump += o.sum_jump; sum_f += o.sum_f; zero_f += o.zero_f;
 }
 
-size_t ChainPipeline::bytes_per_chain(int dims) {
-    // u and u' vectors, state, proposal, two splat records
-    return 2 * sizeof(float) * dims + sizeof(ChainState) + sizeof(Proposal) + 2 * sizeof(SplatRecord) + sizeof(unsigned);
+RngKey chain_rng_key(unsigned seed, int device_index) {
+    // Philox mixes its key: the seed and the device index are used as they are.
+    return RngKey{seed, 0x6d6c7400u + (unsigned)device_index};
 }
 
-int ChainPipeline::default_chains(const DeviceInfo& d, int dims, size_t npix) {
-    // Enough work items to fill the device (8192 per CPU compute unit, 4096 per
-    // GPU compute unit, at least 16384), capped by a quarter of device memory and
-    // by a quarter of the pixel count, so that small images still get long chains.
-    bool gpu = (d.type & CL_DEVICE_TYPE_GPU) != 0;
-    double n = (double)d.compute_units * (gpu ? 4096 : 8192);
-    n = std::clamp(n, 16384.0, 1048576.0);
-    n = std::min(n, std::max(1024.0, (double)npix / 4));
-    double mem_cap = (double)std::min<cl_ulong>(d.global_mem / 4, d.max_alloc) / bytes_per_chain(dims);
-    return (int)std::max(1024.0, std::min(n, mem_cap));
+size_t ChainPipeline::bytes_per_chain(int dims) {
+    // Lazy rows (value + stamp, and their backups for rejection), state,
+    // proposal, seed index; the two splat records of step() are allocated only
+    // when the staged path is used.
+    return (size_t)dims * 2 * (sizeof(float) + sizeof(cl_ulong)) + sizeof(ChainState) + sizeof(Proposal) +
+           sizeof(unsigned);
 }
 
 static int path_dims(int max_depth) { return CAMERA_DIMS + PATH_DIMS * std::max(0, max_depth); }
 
-ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, int n_chains,
+ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, RngKey key,
                              BuildStats* build)
     : dev_(dev),
       gs_(dev, scene, bvh, make_scene_info(scene, bvh, st.max_depth, st.rr_depth, make_filter(st.filter))),
       prog_(dev.program("chains.cl", program_defines(scene, st.features == "generic"), build)),
-      n_(n_chains),
       dims_(path_dims(st.max_depth)),
-      npix_((size_t)scene.camera.width * scene.camera.height) {
-    size_t n = (size_t)n_;
-    u_ = dev.alloc(n * dims_ * sizeof(float), nullptr, "chain states u");
-    u_prop_ = dev.alloc(n * dims_ * sizeof(float), nullptr, "chain proposals u'");
-    states_ = dev.alloc(n * sizeof(ChainState), nullptr, "chain states");
-    proposals_ = dev.alloc(n * sizeof(Proposal), nullptr, "proposals");
-    records_ = dev.alloc(2 * n * sizeof(SplatRecord), nullptr, "splat records");
+      width_(scene.camera.width),
+      height_(scene.camera.height),
+      npix_((size_t)scene.camera.width * scene.camera.height),
+      key_(key) {
     stats_ = dev.alloc(MAX_KINDS * sizeof(KindStats), nullptr, "kind statistics");
     params_ = dev.alloc(sizeof(MutationParams), nullptr, "mutation parameters");
     film_ = dev.alloc(npix_ * 3 * sizeof(float), nullptr, "film");
     ray_count_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-    seed_idx_ = dev.alloc(n * sizeof(unsigned), nullptr, "seed indices");
-    bytes_ = n * bytes_per_chain(dims_) + npix_ * 3 * sizeof(float) + gs_.bytes;
+    dev.fill_zero(stats_);
+    dev.fill_zero(film_);
+    dev.fill_zero(ray_count_);
+    bytes_ = npix_ * 3 * sizeof(float) + gs_.bytes;
 }
+
+void ChainPipeline::set_population(int n_chains) {
+    MLT_CHECK(n_ == 0, "the population is set once");
+    MLT_CHECK(n_chains > 0, "population size");
+    n_ = n_chains;
+    size_t n = (size_t)n_, cells = n * dims_;
+    u_ = dev_.alloc(cells * sizeof(float), nullptr, "chain sample values");
+    stamp_ = dev_.alloc(cells * sizeof(cl_ulong), nullptr, "chain sample stamps");
+    bu_ = dev_.alloc(cells * sizeof(float), nullptr, "chain sample backups");
+    bstamp_ = dev_.alloc(cells * sizeof(cl_ulong), nullptr, "chain stamp backups");
+    states_ = dev_.alloc(n * sizeof(ChainState), nullptr, "chain states");
+    proposals_ = dev_.alloc(n * sizeof(Proposal), nullptr, "proposals");
+    seed_idx_ = dev_.alloc(n * sizeof(unsigned), nullptr, "seed indices");
+    // Stamps 0 and clocks 0: every coordinate is older than a chain's first
+    // seeding and is drawn fresh when first read.
+    dev_.fill_zero(stamp_);
+    dev_.fill_zero(states_);
+    bytes_ += n * bytes_per_chain(dims_);
+    // Seeding reads the layout (stride) before any mixture is set.
+    MutationMixture only_large;
+    only_large.kinds = {{"large", 0}};
+    only_large.weights = {1.0};
+    set_mixture(only_large);
+}
+
+size_t ChainPipeline::work_group() { return dev_.preferred_local(prog_.kernel("chain_steps")); }
 
 void ChainPipeline::read_rays() {
     cl_uint r = 0;
@@ -109,7 +152,15 @@ void ChainPipeline::read_rays() {
     rays_ += r;
 }
 
-std::vector<float> ChainPipeline::bootstrap(unsigned key, unsigned first, int n) {
+cl_uint ChainPipeline::bind_rows(cl_kernel k, cl_uint i) {
+    set_arg(k, i++, u_);
+    set_arg(k, i++, stamp_);
+    set_arg(k, i++, bu_);
+    set_arg(k, i++, bstamp_);
+    return i;
+}
+
+std::vector<float> ChainPipeline::bootstrap(unsigned gen, unsigned first, int n) {
     std::vector<float> f(n);
     cl_kernel k = prog_.kernel("bootstrap");
     const int chunk = 1 << 18;  // keeps the 32-bit ray counter and the buffer small
@@ -120,7 +171,9 @@ std::vector<float> ChainPipeline::bootstrap(unsigned key, unsigned first, int n)
     for (int off = 0; off < n; off += chunk) {
         int m = std::min(chunk, n - off);
         cl_uint i = gs_.bind(k, 0);
-        set_arg(k, i++, (cl_uint)key);
+        set_arg(k, i++, (cl_uint)key_.k0);
+        set_arg(k, i++, (cl_uint)key_.k1);
+        set_arg(k, i++, (cl_uint)gen);
         set_arg(k, i++, (cl_uint)(first + off));
         set_arg(k, i++, (cl_int)m);
         set_arg(k, i++, f_out_);
@@ -132,58 +185,80 @@ std::vector<float> ChainPipeline::bootstrap(unsigned key, unsigned first, int n)
     return f;
 }
 
-void ChainPipeline::seed(const std::vector<unsigned>& seed_index, unsigned key, unsigned rng_seed) {
+void ChainPipeline::seed(const std::vector<unsigned>& seed_index, unsigned gen) {
     int n = (int)seed_index.size();
-    MLT_CHECK(n <= n_, "more seeds than chains");
+    MLT_CHECK(n <= n_, "more seeds than chains (or no population set)");
     if (n == 0) return;
     dev_.write(seed_idx_, seed_index.data(), n * sizeof(unsigned));
     cl_kernel k = prog_.kernel("seed_chains");
     cl_uint i = gs_.bind(k, 0);
+    set_arg(k, i++, params_);
     set_arg(k, i++, seed_idx_);
     set_arg(k, i++, (cl_int)n);
-    set_arg(k, i++, (cl_uint)key);
-    set_arg(k, i++, (cl_int)dims_);
-    set_arg(k, i++, (cl_uint)rng_seed);
-    set_arg(k, i++, u_);
+    set_arg(k, i++, (cl_uint)key_.k0);
+    set_arg(k, i++, (cl_uint)key_.k1);
+    set_arg(k, i++, (cl_uint)gen);
+    i = bind_rows(k, i);
     set_arg(k, i++, states_);
     dev_.run(k, n);
 }
 
 void ChainPipeline::set_mixture(const MutationMixture& m) {
-    MutationParams p = m.params(dims_);
+    MutationParams p = m.params();
+    p.dims = dims_;
+    p.stride = n_;
+    p.width = width_;
+    p.height = height_;
+    p.key0 = key_.k0;
+    p.key1 = key_.k1;
     num_kinds_ = p.num_kinds;
     dev_.write(params_, &p, sizeof p);
+}
+void ChainPipeline::run(int n, int steps, float scale) {
+    if (n <= 0 || steps <= 0) return;
+    cl_kernel k = prog_.kernel("chain_steps");
+    cl_uint i = gs_.bind(k, 0);
+    set_arg(k, i++, params_);
+    i = bind_rows(k, i);
+    set_arg(k, i++, states_);
+    set_arg(k, i++, stats_);
+    set_arg(k, i++, film_);
+    set_arg(k, i++, ray_count_);
+    set_arg(k, i++, (cl_int)n);
+    set_arg(k, i++, (cl_int)steps);
+    set_arg(k, i++, scale);
+    dev_.run(k, n);
 }
 
 void ChainPipeline::step(int n, float scale, double* times) {
     bool prof = times != nullptr;
+    if (records_.bytes() < 2 * (size_t)n_ * sizeof(SplatRecord))
+        records_ = dev_.alloc(2 * (size_t)n_ * sizeof(SplatRecord), nullptr, "splat records");
     cl_kernel km = prog_.kernel("mutate");
     set_arg(km, 0, params_);
-    set_arg(km, 1, u_);
-    set_arg(km, 2, u_prop_);
-    set_arg(km, 3, states_);
-    set_arg(km, 4, (cl_int)n);
+    set_arg(km, 1, states_);
+    set_arg(km, 2, (cl_int)n);
     double t0 = dev_.run(km, n, prof);
 
     cl_kernel ke = prog_.kernel("evaluate");
     cl_uint i = gs_.bind(ke, 0);
-    set_arg(ke, i++, u_prop_);
-    set_arg(ke, i++, (cl_int)dims_);
+    set_arg(ke, i++, params_);
+    i = bind_rows(ke, i);
+    set_arg(ke, i++, states_);
     set_arg(ke, i++, proposals_);
     set_arg(ke, i++, (cl_int)n);
     set_arg(ke, i++, ray_count_);
     double t1 = dev_.run(ke, n, prof);
 
     cl_kernel ka = prog_.kernel("accept");
-    set_arg(ka, 0, params_);
-    set_arg(ka, 1, u_);
-    set_arg(ka, 2, u_prop_);
-    set_arg(ka, 3, states_);
-    set_arg(ka, 4, proposals_);
-    set_arg(ka, 5, records_);
-    set_arg(ka, 6, stats_);
-    set_arg(ka, 7, (cl_int)dims_);
-    set_arg(ka, 8, (cl_int)n);
+    i = 0;
+    set_arg(ka, i++, params_);
+    i = bind_rows(ka, i);
+    set_arg(ka, i++, states_);
+    set_arg(ka, i++, proposals_);
+    set_arg(ka, i++, records_);
+    set_arg(ka, i++, stats_);
+    set_arg(ka, i++, (cl_int)n);
     double t2 = dev_.run(ka, n, prof);
 
     cl_kernel ks = prog_.kernel("splat");
@@ -210,11 +285,21 @@ std::vector<KindTotals> ChainPipeline::flush(std::vector<double>& film) {
     return out;
 }
 
-unsigned ChainPipeline::longest_rejection_run() {
+std::vector<ChainState> ChainPipeline::states() {
     std::vector<ChainState> s(n_);
     dev_.read(states_, s.data(), s.size() * sizeof(ChainState));
+    return s;
+}
+
+std::vector<float> ChainPipeline::values() {
+    std::vector<float> v((size_t)n_ * dims_);
+    dev_.read(u_, v.data(), v.size() * sizeof(float));
+    return v;
+}
+
+unsigned ChainPipeline::longest_rejection_run() {
     unsigned m = 0;
-    for (const auto& c : s) m = std::max(m, std::max(c.longest_run, c.run));
+    for (const auto& c : states()) m = std::max(m, std::max(c.longest_run, c.run));
     return m;
 }
 

@@ -13,18 +13,23 @@ namespace mlt {
 
 struct MutationKind {
     std::string name;
-    float lo = 0, hi = 0;   // Kelemen step range; unused for the large step
+    unsigned var_units = 0;   // small step: Gaussian variance in 2^-VAR_UNIT_BITS units; 0 for the large step
+    double sigma() const;     // the small step's standard deviation on [0,1)
 };
+// A small-step kind of standard deviation sigma (rounded to whole variance units).
+MutationKind small_step_kind(double sigma);
 
 // The mixture: kind 0 is the large step, then the small-step sizes.
 struct MutationMixture {
     std::vector<MutationKind> kinds;
     std::vector<double> weights;   // sum to 1
     float jump_cap = 16;           // pixels; caps the squared-jump statistic
-    MutationParams params(int dims) const;
+    // The device's copy; the pipeline fills in its stride, film size and key.
+    MutationParams params() const;
 };
-// Parses settings.small_steps ("lo:hi,lo:hi"); large step weight large_step,
-// the small steps share the rest equally. Throws InputError on a bad list.
+// Parses settings.small_steps (standard deviations "s,s,..."; each a number or
+// 1/N); large step weight large_step, the small steps share the rest equally.
+// Throws InputError on a bad list.
 MutationMixture default_mixture(const RenderSettings& st);
 
 // Host copy of one batch's per-kind statistics, in double.
@@ -34,24 +39,40 @@ struct KindTotals {
     void add(const KindTotals& o);
 };
 
+// Random-number key of one device's chain population and seeds (rng.h): the
+// render seed and a salt naming the device, so no two devices share numbers.
+struct RngKey {
+    unsigned k0 = 0, k1 = 0;
+};
+RngKey chain_rng_key(unsigned seed, int device_index);
+
 class ChainPipeline {
 public:
-    // n_chains: population size; dims from max_depth.
-    ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, int n_chains,
+    // Builds the program and uploads the scene; dims from max_depth. The
+    // population is set afterwards (set_population), so it can be sized from
+    // what the bootstrap measured.
+    ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, RngKey key,
                   BuildStats* build);
-    static int default_chains(const DeviceInfo& d, int dims, size_t npix);
+    // Allocates n_chains chains (once).
+    void set_population(int n_chains);
     static size_t bytes_per_chain(int dims);
 
     int chains() const { return n_; }
+    // Work-group size of the chain kernels on this device.
+    size_t work_group();
     int dims() const { return dims_; }
 
-    // F of seed samples [first, first + n) (hashed with key, film stratified). Adds to rays().
-    std::vector<float> bootstrap(unsigned key, unsigned first, int n);
-    // Starts chain i at seed sample seed_index[i] (i < n <= chains()).
-    void seed(const std::vector<unsigned>& seed_index, unsigned key, unsigned rng_seed);
+    // F of seed samples [first, first + n) of generation gen (film stratified). Adds to rays().
+    std::vector<float> bootstrap(unsigned gen, unsigned first, int n);
+    // Starts chain i at seed sample seed_index[i] of generation gen (i < n <= chains()).
+    void seed(const std::vector<unsigned>& seed_index, unsigned gen);
     void set_mixture(const MutationMixture& m);
-    // One mutation of the first n chains, splatting 2n records with `scale`.
-    // With `times`, each stage is timed by OpenCL profiling events (waits).
+    // `steps` mutations of the first n chains in one launch (chain_steps),
+    // splatting with `scale`.
+    void run(int n, int steps, float scale);
+    // One mutation of the first n chains through the four stage kernels
+    // (mutate, evaluate, accept, splat: 2n records). With `times`, each stage
+    // is timed by OpenCL profiling events (waits). Same numbers as run().
     void step(int n, float scale, double* times = nullptr);
     // Adds the device film into `film` (then zeroes it) and returns the batch's
     // per-kind statistics (then zeroes them).
@@ -59,19 +80,24 @@ public:
     unsigned long long rays() const { return rays_; }
     unsigned longest_rejection_run();
     size_t device_bytes() const { return bytes_; }
+    // Host copies of the device state (tests).
+    std::vector<ChainState> states();
+    std::vector<float> values();   // the primary sample rows, dimension-major
 
 private:
     Device& dev_;
     GpuScene gs_;
     Program& prog_;
-    int n_, dims_;
+    int n_ = 0, dims_, width_, height_;
     size_t npix_;
+    RngKey key_;
     size_t bytes_ = 0;
     unsigned long long rays_ = 0;
-    Buffer u_, u_prop_, states_, proposals_, records_, stats_, params_, film_, ray_count_, f_out_, seed_idx_;
+    Buffer u_, stamp_, bu_, bstamp_, states_, proposals_, records_, stats_, params_, film_, ray_count_, f_out_, seed_idx_;
     int f_out_cap_ = 0;
     int num_kinds_ = 1;
     void read_rays();
+    cl_uint bind_rows(cl_kernel k, cl_uint i);
 };
 
 }  // namespace mlt

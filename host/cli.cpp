@@ -30,9 +30,10 @@ static const char* kUsage =
     "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
     "       mlt compare IMAGE REFERENCE        relMSE, RMSE, MAPE and mean luminance against a reference\n"
-    "       mlt reference SCENE -o REF.exr [--time S | --spp N] [render options]\n"
-    "                                          a long path-traced reference, in two independent halves whose\n"
-    "                                          difference estimates the reference's own remaining relMSE\n"
+    "       mlt reference SCENE -o REF.exr [--time S | --spp N] [--parts N] [--variance VAR.exr] [render options]\n"
+    "                                          a long path-traced reference in N independent parts [2]; their\n"
+    "                                          spread estimates its remaining relMSE and, with --variance, the\n"
+    "                                          variance of every pixel\n"
     "\n"
     "render options:\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
@@ -160,6 +161,8 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
         else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
+        else if (a == "--parts") st.reference_parts = (int)parse_number(a, next(), 1, 4096);
+        else if (a == "--variance") st.variance_out = next();
         else if (a == "--quiet") st.progress = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
@@ -211,36 +214,53 @@ static Prepared prepare(const RenderSettings& st) {
 static int cmd_reference(RenderSettings st) {
     st.integrator = "pt";
     if (st.time_limit <= 0 && st.spp <= 0) st.time_limit = 600;
+    const int parts = st.reference_parts;
     Prepared p = prepare(st);
+    if (!st.variance_out.empty()) check_image_format(st.variance_out);
     install_interrupt_handler();
-    std::vector<std::vector<float>> half;
+    std::vector<std::vector<float>> part;
     RenderStats total;
-    for (int h = 0; h < 2 && !interrupt_flag().load(); ++h) {
+    for (int h = 0; h < parts && !interrupt_flag().load(); ++h) {
         RenderSettings hs = st;
-        hs.seed = st.seed * 2 + (uint32_t)h;
-        if (hs.time_limit > 0) hs.time_limit = st.time_limit / 2;
-        if (hs.spp > 0) hs.spp = std::max(1, st.spp / 2);
+        hs.seed = st.seed * (uint32_t)parts + (uint32_t)h;
+        if (hs.time_limit > 0) hs.time_limit = st.time_limit / parts;
+        if (hs.spp > 0) hs.spp = std::max(1, st.spp / parts);
         Film film(p.scene.camera.width, p.scene.camera.height);
         RenderContext ctx{p.scene, p.bvh, hs, p.devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
         RenderStats rs = render(ctx, film);
         if (st.progress) std::fprintf(stderr, "\n");
         if (!rs.error.empty()) throw InputError(rs.error);
         if (rs.samples == 0) break;
-        half.push_back(film.image());
+        part.push_back(film.image());
         total.samples += rs.samples;
         total.rays += rs.rays;
         total.seconds += rs.seconds;
     }
-    if (half.empty()) throw InputError("reference: stopped before any sample was rendered");
-    std::vector<float> img = half[0];
-    if (half.size() == 2)
-        for (size_t i = 0; i < img.size(); ++i) img[i] = 0.5f * (half[0][i] + half[1][i]);
+    if (part.empty()) throw InputError("reference: stopped before any sample was rendered");
+    // The mean of the parts, and (two or more parts) the variance of that mean
+    // per pixel and channel: the parts are independent renders of equal size.
+    size_t m = part.size();
+    std::vector<float> img(part[0].size(), 0.0f), var(part[0].size(), 0.0f);
+    for (size_t i = 0; i < img.size(); ++i) {
+        double mean = 0, ss = 0;
+        for (const auto& q : part) mean += q[i];
+        mean /= m;
+        for (const auto& q : part) ss += (q[i] - mean) * (q[i] - mean);
+        img[i] = (float)mean;
+        var[i] = m > 1 ? (float)(ss / (m - 1) / m) : 0.0f;
+    }
     write_image(st.output, p.scene.camera.width, p.scene.camera.height, img);
-    std::printf("reference %s: %.1f s, %llu samples\n", st.output.c_str(), total.seconds, total.samples);
-    if (half.size() == 2) {
-        // E[relMSE(A, B)] ~ 2 e for halves of error e each; their mean has ~e/2.
-        double e = image_error(half[0], half[1]).rel_mse;
-        std::printf("estimated remaining relMSE of the reference: %.3g (relMSE between its two halves / 4)\n", e / 4);
+    std::printf("reference %s: %.1f s, %llu samples in %zu parts\n", st.output.c_str(), total.seconds, total.samples, m);
+    if (m > 1) {
+        // relMSE's expectation against the true image is its mean of var / (r^2 + 0.01).
+        double e = 0;
+        for (size_t i = 0; i < img.size(); ++i) e += var[i] / ((double)img[i] * img[i] + 0.01);
+        std::printf("estimated remaining relMSE of the reference: %.3g (from the variance between its %zu parts)\n",
+                    e / img.size(), m);
+        if (!st.variance_out.empty()) {
+            write_image(st.variance_out, p.scene.camera.width, p.scene.camera.height, var);
+            std::printf("variance of the reference per pixel and channel: %s\n", st.variance_out.c_str());
+        }
     }
     return 0;
 }

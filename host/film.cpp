@@ -13,16 +13,40 @@ void Film::add(const std::vector<float>& pass) {
     for (size_t i = 0; i < sum.size() && i < pass.size(); ++i) sum[i] += pass[i];
 }
 
+// Integral of max(0, exp(-a s^2) - exp(-a r^2)) over s in [s0, s1] within [-r, r].
+static double filter_integral_1d(const FilterSpec& f, double s0, double s1) {
+    double r = f.radius, a = f.alpha;
+    s0 = std::max(s0, -r);
+    s1 = std::min(s1, r);
+    if (s1 <= s0) return 0.0;
+    return 0.5 * std::sqrt(M_PI / a) * (std::erf(std::sqrt(a) * s1) - std::erf(std::sqrt(a) * s0)) -
+           std::exp(-a * r * r) * (s1 - s0);
+}
+
+double filter_coverage_1d(const FilterSpec& f, int x, int n) {
+    if (f.radius <= 0.5f) return 1.0;
+    double c = x + 0.5;
+    return filter_integral_1d(f, -c, n - c) / filter_integral_1d(f, -f.radius, f.radius);
+}
+
 std::vector<float> Film::image() const {
     std::vector<float> out(sum.size());
-    for (size_t i = 0; i < sum.size(); ++i) out[i] = (float)(sum[i] * scale);
+    std::vector<double> cx(width), cy(height);
+    for (int x = 0; x < width; ++x) cx[x] = filter_coverage_1d(filter, x, width);
+    for (int y = 0; y < height; ++y) cy[y] = filter_coverage_1d(filter, y, height);
+    for (size_t i = 0; i < sum.size(); ++i) {
+        size_t pix = i / 3;
+        double cov = width > 0 ? cx[pix % width] * cy[pix / width] : 1.0;
+        out[i] = (float)(sum[i] * scale / cov);
+    }
     return out;
 }
 
 double Film::mean_luminance() const {
+    std::vector<float> img = image();
     double l = 0;
-    for (size_t i = 0; i + 2 < sum.size(); i += 3) l += 0.2126 * sum[i] + 0.7152 * sum[i + 1] + 0.0722 * sum[i + 2];
-    return sum.empty() ? 0.0 : l * scale / (sum.size() / 3);
+    for (size_t i = 0; i + 2 < img.size(); i += 3) l += 0.2126 * img[i] + 0.7152 * img[i + 1] + 0.0722 * img[i + 2];
+    return img.empty() ? 0.0 : l / (img.size() / 3);
 }
 
 static std::string lower_ext(const std::string& path) {

@@ -5,17 +5,31 @@
 
 namespace mlt {
 
+struct FilterSpec {
+    float radius = 0.5f;       // <= 0.5: box (one pixel)
+    float alpha = 2.0f;        // Gaussian falloff exp(-alpha x^2)
+    float norm = 1.0f;         // 1 / integral of the 2-D truncated filter
+};
+
 struct Film {
     int width = 0, height = 0;
     std::vector<double> sum;   // 3 per pixel: sum of filtered contributions
     double scale = 1.0;        // image = sum * scale (1/spp for PT; b/M for PSSMLT)
+    FilterSpec filter;         // the pixel filter the sums were splatted with
 
     Film() = default;
-    Film(int w, int h) : width(w), height(h), sum(3 * (size_t)w * h, 0.0) {}
+    Film(int w, int h, const FilterSpec& f = FilterSpec()) : width(w), height(h), sum(3 * (size_t)w * h, 0.0), filter(f) {}
     void add(const std::vector<float>& pass);
-    std::vector<float> image() const;         // linear rgb, 3 floats per pixel
+    // Linear rgb, 3 floats per pixel. Near the border part of a wide filter
+    // falls outside the image, where no samples are drawn: each pixel is
+    // divided by the part of its filter inside the image (1 in the interior),
+    // so a constant scene gives a constant image.
+    std::vector<float> image() const;
     double mean_luminance() const;
 };
+
+// Fraction of pixel x's 1-D filter (centre x + 0.5) that lies in [0, n).
+double filter_coverage_1d(const FilterSpec& f, int x, int n);
 
 // Writes linear rgb (3 floats per pixel) to `path`; the format follows the
 // extension: .exr (half/float linear), .png/.jpg (8-bit sRGB), .hdr, .pfm.
@@ -26,11 +40,6 @@ void check_image_format(const std::string& path);
 // Reads an image as linear rgb (for references). Throws InputError.
 std::vector<float> read_image(const std::string& path, int* width, int* height);
 
-struct FilterSpec {
-    float radius = 0.5f;       // <= 0.5: box (one pixel)
-    float alpha = 2.0f;        // Gaussian falloff exp(-alpha x^2)
-    float norm = 1.0f;         // 1 / integral of the 2-D truncated filter
-};
 // "box" or "gaussian"; throws InputError otherwise.
 FilterSpec make_filter(const std::string& name);
 

@@ -14,6 +14,7 @@
 #include <random>
 
 #include "chain_render.h"
+#include "population.h"
 #include "resample.h"
 
 namespace mlt {
@@ -59,64 +60,77 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
     MutationMixture mix0 = default_mixture(st);
     for (auto& k : mix0.kinds) sh.kind_names.push_back(k.name);
-    double generations = 0;
+    // Every device-generation's film is an unbiased image (docs/pmc.md); they
+    // are averaged with weights fixed before they run: the generation's seed
+    // count (its variance falls as 1/seeds), times the fraction of its
+    // mutations that ran when a render is cut mid-generation.
+    double generations = 0, weight_sum = 0, seeds_total = 0;
     std::vector<std::vector<double>> weight_history;  // device 0's
     std::vector<long long> chains_history;
     std::vector<double> ed_history;
     bool any_energy = false;
+    const int L = st.chain_length;
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
-        auto pipeline = sh.open_pipeline(ctx, dev);
+        auto pipeline = sh.open_pipeline(ctx, dev, di);
         ChainPipeline& cp = *pipeline;
-        int n = cp.chains();
+        // The population is the batch of chains run at once: the device's
+        // parallel width (chains live L mutations whatever the budget).
+        int n = st.chains > 0 ? st.chains
+                              : population_rule(dev.info(), cp.work_group(), ChainPipeline::bytes_per_chain(cp.dims()))
+                                    .min_chains;
+        sh.set_population(cp, n);
         MutationMixture mix = mix0;
-        std::mt19937 rng(st.seed * 0x9e3779b9u + 0x85ebca6bu * (unsigned)(di + 1));
-        // Seeds per generation: enough that energy quanta give ~one chain per
-        // `seeds_per_chain` seeds, so the population fills the device.
-        // Rounded up to whole passes over the pixels (uniform film density).
+        std::mt19937 rng(chain_rng_key(st.seed, di).k1 ^ st.seed);
+        // Seeds per generation: seeds_per_chain per chain of the population,
+        // rounded up to whole passes over the pixels (uniform film density);
+        // chains per generation: one per seeds_per_chain seeds, in full batches.
         long long want = std::min<long long>((long long)st.seeds_per_chain * n, 1 << 26);
         int nseed = whole_passes(want, npix);
+        long long per_gen = ((long long)nseed / st.seeds_per_chain + n - 1) / n * n;
         std::vector<double> local(npix * 3, 0.0);
-        double last_gen = 0;
-        for (unsigned g = 0;; ++g) {
-            // Stop between generations; leave a generation out that would overrun the time limit.
+        bool cut = false;
+        for (unsigned g = 0; !cut; ++g) {
             if (g > 0 && sh.out_of_time(st)) break;  // at least one generation
-            if (st.time_limit > 0 && g > 0 && sh.elapsed() + 0.5 * last_gen > st.time_limit) break;
-            auto t0 = std::chrono::steady_clock::now();
-            unsigned key = (unsigned)rng();
-            std::vector<float> f = cp.bootstrap(key, 0, nseed);
+            std::vector<float> f = cp.bootstrap(g, 0, nseed);
             sh.spent += nseed;
             std::vector<double> e(nseed);
             double total = 0;
             for (int i = 0; i < nseed; ++i) total += e[i] = (double)npix * f[i] / nseed;
-            double ed = st.energy_quantum > 0 ? st.energy_quantum : total / n;
+            double ed = st.energy_quantum > 0 ? st.energy_quantum : total / per_gen;
             std::vector<unsigned> list = total > 0 ? chains_from_energy(e, ed, rng) : std::vector<unsigned>();
-            // Random order: an interrupted generation is then an unbiased fraction of it.
+            // Random order: a generation cut short is then an unbiased fraction of it.
             std::shuffle(list.begin(), list.end(), rng);
             cp.set_mixture(mix);
-            double done = 0;
-            unsigned long long muts = 0;
-            bool cut = false;
+            unsigned long long steps_done = 0;
             for (size_t b0 = 0; b0 < list.size() && !cut; b0 += n) {
                 std::vector<unsigned> batch(list.begin() + b0, list.begin() + std::min(list.size(), b0 + n));
                 int m = (int)batch.size();
-                cp.seed(batch, key, (unsigned)rng());
-                for (int l = 0; l < st.chain_length; ++l) {
-                    cp.step(m, (float)(ed / st.chain_length));
-                    sh.spent += m;
-                    muts += m;
-                    if (interrupt_flag().load()) { cut = true; break; }
+                cp.seed(batch, g);
+                for (int l = 0; l < L && !cut;) {
+                    // A sample budget is honoured to the step (--spp cuts mid-generation).
+                    int k = L - l;
+                    if (sh.budget) {
+                        unsigned long long left = sh.budget > sh.spent.load() ? sh.budget - sh.spent.load() : 0;
+                        k = (int)std::clamp<unsigned long long>((left + m - 1) / m, 1, (unsigned long long)k);
+                    }
+                    cp.run(m, k, (float)(ed / L));
+                    dev.finish();
+                    l += k;
+                    steps_done += (unsigned long long)m * k;
+                    sh.spent += (unsigned long long)m * k;
+                    cut = sh.out_of_time(st);
                 }
-                dev.finish();
-                done += cut ? 0.0 : (double)m;
             }
             auto kinds = cp.flush(local);
-            double frac = list.empty() ? 1.0 : done / list.size();
+            double frac = list.empty() ? 1.0 : (double)steps_done / ((double)list.size() * L);
             {
                 std::lock_guard<std::mutex> lk(sh.mu);
-                for (size_t i = 0; i < local.size(); ++i) sh.film[i] += local[i];
+                for (size_t i = 0; i < local.size(); ++i) sh.film[i] += (double)nseed * local[i];
+                weight_sum += (double)nseed * frac;
+                seeds_total += nseed;
                 sh.merge_kinds(kinds);
-                sh.mutations += muts;
+                sh.mutations += steps_done;
                 sh.chains_total += (long long)list.size();
                 generations += frac;
                 any_energy |= total > 0;
@@ -128,25 +142,24 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
             }
             std::fill(local.begin(), local.end(), 0.0);
             mix.weights = adapt_weights(mix.weights, kinds, st.adapt_rate, st.weight_floor);
-            last_gen = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            if (cut) break;
         }
         unsigned lr = cp.longest_rejection_run();
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.rays += cp.rays();
         sh.longest_run = std::max(sh.longest_run, lr);
     }, [&] {
-        Film f(film.width, film.height);
+        Film f(film.width, film.height, film.filter);
         f.sum = sh.film;
-        f.scale = generations > 0 ? 1.0 / generations : 0.0;
+        f.scale = weight_sum > 0 ? 1.0 / weight_sum : 0.0;
         return f.image();
     });
     if (err.empty() && generations > 0 && !any_energy)
         err = "pmc: no seed path carried light to the camera in any generation (no light reaches the view)";
 
     film.sum = sh.film;
-    film.scale = generations > 0 ? 1.0 / generations : 0.0;
+    film.scale = weight_sum > 0 ? 1.0 / weight_sum : 0.0;
     RenderStats rs = sh.stats("pmc", err);
+    rs.uniform_samples = seeds_total;
     std::ostringstream o;
     o << "  \"generations\": " << generations << ",\n  \"chains_started\": " << sh.chains_total
       << ",\n  \"chains\": " << sh.population

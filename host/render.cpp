@@ -66,7 +66,7 @@ std::string RenderStats::json() const {
     std::ostringstream o;
     o << "{\n  \"integrator\": \"" << integrator << "\",\n  \"seconds\": " << seconds
       << ",\n  \"build_seconds\": " << build_seconds << ",\n  \"build_cached\": " << (build_cached ? "true" : "false")
-      << ",\n  \"samples\": " << samples << ",\n  \"rays\": " << rays
+      << ",\n  \"samples\": " << samples << ",\n  \"uniform_samples\": " << uniform_samples << ",\n  \"rays\": " << rays
       << ",\n  \"interrupted\": " << (interrupted ? "true" : "false");
     if (!extra_json.empty()) o << ",\n" << extra_json;
     o << "\n}\n";
@@ -210,6 +210,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     rs.integrator = "pt";
     rs.seconds = sh.clock.elapsed();
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
+    rs.uniform_samples = (double)rs.samples;
     rs.rays = sh.rays.load();
     rs.build_seconds = sh.build_seconds;
     rs.build_cached = sh.build_cached;
@@ -225,6 +226,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
 
 RenderStats render(RenderContext& ctx, Film& film) {
     const std::string& i = ctx.settings.integrator;
+    film.filter = make_filter(ctx.settings.filter);
     if (i == "pt") return render_pt(ctx, film);
     if (i == "pssmlt") return render_pssmlt(ctx, film);
     if (i == "pmc") return render_pmc(ctx, film);

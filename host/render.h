@@ -22,6 +22,10 @@ struct RenderStats {
     bool build_cached = false;
     unsigned long long samples = 0;   // pixel samples (pt) or mutations (chains)
     unsigned long long rays = 0;
+    // Independent uniform (path-traced) samples the image's normalisation
+    // rests on: pt's samples, pssmlt's bootstrap and large-step proposals
+    // (b), pmc's seeds. Its error behaves like a path tracer's at this count.
+    double uniform_samples = 0;
     bool interrupted = false;
     std::string error;                // set if a device failed mid-render
     std::string extra_json;           // integrator-specific statistics (JSON object members)

@@ -24,6 +24,8 @@ struct RenderSettings {
     std::string reference;             // image to log the error against
     double log_every = 1.0;            // seconds between error-log rows
     std::string log_csv;               // error-log CSV file
+    int reference_parts = 2;           // mlt reference: independent parts
+    std::string variance_out;          // mlt reference: per-pixel variance image
 
     // Markov chains (pssmlt, pmc). Defaults from the literature: large-step
     // probability 0.3 and small steps 1/1024..1/64 (Kelemen et al. 2002);
@@ -33,7 +35,7 @@ struct RenderSettings {
     int chains = 0;                    // population size (0: from the device)
     int bootstrap = 0;                 // bootstrap samples (0: 4 per chain, at least 2^16)
     double large_step = 0.3;           // PSSMLT large-step probability; PMC initial weight
-    std::string small_steps = "0.000244140625:0.00390625,0.0009765625:0.015625,0.015625:0.125";  // lo:hi,...
+    std::string small_steps = "1/1024,1/128,1/16";  // Gaussian small-step standard deviations
     int chain_length = 32;             // PMC: mutations per chain (L)
     int seeds_per_chain = 8;           // PMC: seed paths per generation = this x population
     double energy_quantum = 0;         // PMC: e_d (0: chosen so the population fills the device)

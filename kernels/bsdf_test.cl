@@ -11,9 +11,8 @@ __kernel void bsdf_sample_test(const __global float* prm, float4 wo, __global fl
     p.spec_color = (float3)(prm[3], prm[4], prm[5]);
     p.metallic = prm[6]; p.alpha = prm[7]; p.specular = prm[8]; p.ior = prm[9];
     p.transmission = prm[10]; p.thin = (int)prm[11]; p.delta = (int)prm[12];
-    uint key = pcg_hash(seed);
-    BsdfSample s = bsdf_sample(&p, wo.xyz, hash_uniform(key, (uint)i, 0u), hash_uniform(key, (uint)i, 1u),
-                               hash_uniform(key, (uint)i, 2u));
+    Rand4 r = rng4(seed, 0u, (uint)i, 0u, 0u, RNG_PT);
+    BsdfSample s = bsdf_sample(&p, wo.xyz, uint_to_unit(r.x), uint_to_unit(r.y), uint_to_unit(r.z));
     out[2 * i] = (float4)(s.wi, s.pdf);
     out[2 * i + 1] = (float4)(s.weight, (float)(s.is_delta + 2 * s.valid));
 }

@@ -1,26 +1,19 @@
 /* path.h: the path generator, a function of a primary sample vector.
- * The same vector always gives the same path; path tracing feeds it hashed
- * uniform numbers, the Markov chains feed it their mutated state (Kelemen et
+ * The same vector always gives the same path; path tracing feeds it
+ * independent numbers, the Markov chains feed it their mutated state (Kelemen et
  * al. 2002). Unidirectional path tracing with next-event estimation, MIS by the
- * power heuristic (Veach 1997 ch. 9) and Russian roulette. Dimensions:
- * [film x, film y] then PATH_DIMS per bounce (types.h), so a mutation of one
+ * power heuristic (Veach 1997 ch. 9) and Russian roulette. Numbers come from
+ * the sampler (sampler.h) and are read only when used. Dimensions:
+ * the camera's, then PATH_DIMS per bounce (types.h), so a mutation of one
  * bounce's numbers leaves the others' meaning unchanged. */
 #ifndef MLT_PATH_H
 #define MLT_PATH_H
+#include "sampler.h"
 #include "scene.h"
-
-typedef struct {
-    const __global float* u;   /* primary sample vector, or 0 to hash */
-    uint key, index;
-} Sampler;
-
-static inline float sampler_get(const Sampler* s, int dim) {
-    return s->u ? s->u[dim] : hash_uniform(s->key, s->index, (uint)dim);
-}
 
 /* Radiance estimate C(u) for the camera ray through film position (fx, fy);
  * adds the number of rays cast to *rays. */
-static inline float3 trace_path(const Scene* s, const Sampler* smp, float fx, float fy, uint* rays) {
+static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy, uint* rays) {
     const __global SceneInfo* info = s->info;
     float3 o = info->camera.position.xyz;
     float3 d = camera_direction(info->camera, fx, fy);

@@ -14,6 +14,6 @@ __kernel void probe(__global int* out) {
     out[k++] = sizeof(Light);    out[k++] = OFF(Light, type);     out[k++] = OFF(Light, cos_inner);
     out[k++] = sizeof(Camera);   out[k++] = OFF(Camera, tan_half_fov_y); out[k++] = OFF(Camera, height);
     out[k++] = sizeof(SceneInfo); out[k++] = OFF(SceneInfo, num_lights); out[k++] = OFF(SceneInfo, filter_norm);
-    out[k++] = sizeof(MutationParams); out[k++] = OFF(MutationParams, num_kinds);
-    out[k++] = sizeof(ChainState); out[k++] = sizeof(Proposal); out[k++] = sizeof(SplatRecord); out[k++] = sizeof(KindStats);
+    out[k++] = sizeof(MutationParams); out[k++] = OFF(MutationParams, num_kinds); out[k++] = OFF(MutationParams, key0);
+    out[k++] = sizeof(ChainState); out[k++] = OFF(ChainState, clock_lo); out[k++] = sizeof(Proposal); out[k++] = sizeof(SplatRecord); out[k++] = sizeof(KindStats);
 }

@@ -10,13 +10,10 @@ __kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, u
     int w = info->camera.width, h = info->camera.height;
     if (pix >= w * h) return;
     int px = pix % w, py = pix / w;
-    Sampler smp;
-    smp.u = 0;
-    smp.key = pcg_hash(seed ^ pcg_hash((uint)pix));
     float3 sum = (float3)(0.0f);
     uint rays = 0;
     for (uint k = 0; k < spp; ++k) {
-        smp.index = first_sample + k;
+        Sampler smp = sampler_pt(seed, 0u, (uint)pix, first_sample + k);
         float fx = (float)px + sampler_get(&smp, 0), fy = (float)py + sampler_get(&smp, 1);
         float3 c = trace_path(&s, &smp, fx, fy, &rays);
         if (!(c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f) || !isfinite(c.x + c.y + c.z)) continue;

@@ -1,22 +1,18 @@
 /* seed.cl: bootstrap samples and chain seeding.
- * bootstrap reads: scene; writes: f_out[i] = F(u_j) for j = first + i.
- * seed_chains reads: scene, seed_index; writes: u, chains (C, F, film position, rng). */
+ * bootstrap reads: scene; writes: f_out[i] = F of seed sample first + i of generation g, ray_count.
+ * seed_chains reads: scene, params, seed_index, chains (clock); writes: rows (the seed's numbers), chains. */
 #include "path.h"
 #include "chain_common.h"
+#include "film.h"
 
-/* Sampler over a seed sample's hashed vector (stratified film dims). */
-static inline float3 eval_seed(const Scene* s, uint key, uint j, uint* rays, float* fx, float* fy) {
-    int w = s->info->camera.width, h = s->info->camera.height;
-    *fx = seed_u(key, j, 0, w, h) * (float)w;
-    *fy = seed_u(key, j, 1, w, h) * (float)h;
-    Sampler smp;
-    smp.u = 0;
-    smp.key = key;
-    smp.index = j;
-    return trace_path(s, &smp, *fx, *fy, rays);
+/* The path of seed sample j of generation g; with rows in s, it is recorded as a chain's state. */
+static inline float3 eval_seed(const Scene* sc, Sampler* s, uint* rays, float* fx, float* fy) {
+    *fx = sampler_get(s, 0) * (float)s->width;
+    *fy = sampler_get(s, 1) * (float)s->height;
+    return trace_path(sc, s, *fx, *fy, rays);
 }
 
-__kernel void bootstrap(SCENE_PARAMS, uint key, uint first, int n, __global float* f_out,
+__kernel void bootstrap(SCENE_PARAMS, uint k0, uint k1, uint gen, uint first, int n, __global float* f_out,
                         __global uint* ray_count) {
     __local uint scratch;
     int i = get_global_id(0);
@@ -24,34 +20,39 @@ __kernel void bootstrap(SCENE_PARAMS, uint key, uint first, int n, __global floa
     uint rays = 0;
     if (i < n) {
         float fx, fy;
-        float3 c = eval_seed(&s, key, first + (uint)i, &rays, &fx, &fy);
+        Sampler smp = sampler_seed(k0, k1, first + (uint)i, gen, info->camera.width, info->camera.height);
+        float3 c = eval_seed(&s, &smp, &rays, &fx, &fy);
         float f = luminance(c);
         f_out[i] = (f >= 0.0f && isfinite(f)) ? f : 0.0f;
     }
     group_add_uint(&scratch, rays, ray_count);
 }
 
-__kernel void seed_chains(SCENE_PARAMS, const __global uint* seed_index, int n, uint key, int dims, uint rng_seed,
-                          __global float* u, __global ChainState* chains) {
+/* Chain i starts at seed sample seed_index[i]. Seeding acts as an accepted
+ * large step: the clock advances by one, so every number the slot held before
+ * is older than the new large step and is drawn fresh when read (mutation.h);
+ * the numbers the seed path read are stored as the chain's state. */
+__kernel void seed_chains(SCENE_PARAMS, const __global MutationParams* params, const __global uint* seed_index, int n,
+                          uint k0, uint k1, uint gen, ROWS_PARAMS, __global ChainState* chains) {
     int i = get_global_id(0);
     if (i >= n) return;
     Scene s = make_scene(SCENE_ARGS);
-    int w = info->camera.width, h = info->camera.height;
-    uint j = seed_index[i];
-    __global float* ui = u + (size_t)i * dims;
-    for (int d = 0; d < dims; ++d) ui[d] = seed_u(key, j, d, w, h);
-    Sampler smp;
-    smp.u = ui;
+    ChainState st = chains[i];
+    Sampler smp = sampler_seed(k0, k1, seed_index[i], gen, info->camera.width, info->camera.height);
+    smp.rows = ROWS_ARGS;
+    smp.chain = (uint)i;
+    smp.stride = (uint)params->stride;
+    smp.clock_new = chain_clock(&st) + 1ul;
     uint rays = 0;
-    float fx = ui[0] * (float)w, fy = ui[1] * (float)h;
-    float3 c = trace_path(&s, &smp, fx, fy, &rays);
+    float fx, fy;
+    float3 c = eval_seed(&s, &smp, &rays, &fx, &fy);
     float f = luminance(c);
     if (!(f >= 0.0f) || !isfinite(f)) { f = 0.0f; c = (float3)(0.0f); }
-    ChainState st;
     st.contrib = (float4)(c, f);
     st.fx = fx;
     st.fy = fy;
-    st.rng = pcg_hash(rng_seed ^ pcg_hash((uint)i)) | 1u;
+    set_chain_clock(&st, smp.clock_new);
+    set_chain_large_clock(&st, smp.clock_new);
     st.kind = 0;
     st.accepted = st.rejected = st.run = st.longest_run = 0u;
     chains[i] = st;

@@ -2,10 +2,14 @@
  * reads: records; writes: film (atomic adds of rgb * scale). */
 #include "film.h"
 
+static inline void splat_record(__global float* film, const __global SceneInfo* info, const SplatRecord* r, float scale) {
+    if (r->rgb.x > 0.0f || r->rgb.y > 0.0f || r->rgb.z > 0.0f) film_splat(film, info, r->fx, r->fy, r->rgb.xyz * scale);
+}
+
 __kernel void splat(const __global SceneInfo* info, const __global SplatRecord* records, int n, float scale,
                     __global float* film) {
     int i = get_global_id(0);
     if (i >= n) return;
     SplatRecord r = records[i];
-    if (r.rgb.x > 0.0f || r.rgb.y > 0.0f || r.rgb.z > 0.0f) film_splat(film, info, r.fx, r.fy, r.rgb.xyz * scale);
+    splat_record(film, info, &r, scale);
 }

@@ -16,8 +16,10 @@ static_assert(sizeof(Camera) == 80, "Camera");
 static_assert(sizeof(SceneInfo) == 128, "SceneInfo");
 static_assert(offsetof(TriShade, material) == 72, "TriShade.material");
 static_assert(offsetof(Light, type) == 80, "Light.type");
-static_assert(sizeof(MutationParams) == 112, "MutationParams");
-static_assert(sizeof(ChainState) == 48, "ChainState");
+static_assert(sizeof(MutationParams) == 96, "MutationParams");
+static_assert(sizeof(ChainState) == 64, "ChainState");
+static_assert(offsetof(ChainState, clock_lo) == 48, "ChainState.clock_lo");
+static_assert(offsetof(MutationParams, key0) == 88, "MutationParams.key0");
 static_assert(sizeof(Proposal) == 32, "Proposal");
 static_assert(sizeof(SplatRecord) == 32, "SplatRecord");
 static_assert(sizeof(KindStats) == 32, "KindStats");
@@ -40,8 +42,8 @@ TEST(Layout, HostMatchesDevice) {
         (int)sizeof(Light), (int)offsetof(Light, type), (int)offsetof(Light, cos_inner),
         (int)sizeof(Camera), (int)offsetof(Camera, tan_half_fov_y), (int)offsetof(Camera, height),
         (int)sizeof(SceneInfo), (int)offsetof(SceneInfo, num_lights), (int)offsetof(SceneInfo, filter_norm),
-        (int)sizeof(MutationParams), (int)offsetof(MutationParams, num_kinds),
-        (int)sizeof(ChainState), (int)sizeof(Proposal), (int)sizeof(SplatRecord), (int)sizeof(KindStats)};
+        (int)sizeof(MutationParams), (int)offsetof(MutationParams, num_kinds), (int)offsetof(MutationParams, key0),
+        (int)sizeof(ChainState), (int)offsetof(ChainState, clock_lo), (int)sizeof(Proposal), (int)sizeof(SplatRecord), (int)sizeof(KindStats)};
     ASSERT_EQ(h.size(), (size_t)PROBE_COUNT);
     for (int i = 0; i < PROBE_COUNT; ++i) EXPECT_EQ(h[i], d[i]) << "probe entry " << i;
 }

@@ -65,6 +65,36 @@ TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
     EXPECT_NE(out.find("relMSE"), std::string::npos) << out;
 }
 
+// The variance `mlt reference --parts N --variance` writes is the variance of
+// its pixels: two references with other seeds differ by (A - B)^2 with
+// expectation var_A + var_B. Over 24x24 pixels (their channels strongly
+// correlated) and variances from 8 parts, the ratio of the means is 1 within
+// about 6% (one standard deviation); [0.7, 1.4] is five of those.
+TEST(Tools, ReferenceVarianceMatchesTheSpreadOfIndependentReferences) {
+    std::string a = mlt_test::tmp_path("var_a.exr"), b = mlt_test::tmp_path("var_b.exr");
+    std::string va = mlt_test::tmp_path("var_a_var.exr"), vb = mlt_test::tmp_path("var_b_var.exr");
+    int rc = 0;
+    for (int k = 0; k < 2; ++k) {
+        std::string out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
+                                                " --width 24 --height 24 --spp 256 --parts 8 --quiet --seed " +
+                                                std::to_string(5 + k) + " -o " + (k ? b : a) + " --variance " + (k ? vb : va),
+                                            &rc);
+        ASSERT_EQ(rc, 0) << out;
+        EXPECT_NE(out.find("in 8 parts"), std::string::npos) << out;
+    }
+    int w = 0, h = 0;
+    auto ia = read_image(a, &w, &h), ib = read_image(b, &w, &h), xa = read_image(va, &w, &h), xb = read_image(vb, &w, &h);
+    double d2 = 0, v = 0;
+    for (size_t i = 0; i < ia.size(); ++i) {
+        ASSERT_GE(xa[i], 0.0f);
+        d2 += (ia[i] - ib[i]) * (ia[i] - ib[i]);
+        v += xa[i] + xb[i];
+    }
+    std::printf("mean (A - B)^2 / mean (var A + var B) = %.3f\n", d2 / v);
+    EXPECT_GT(d2 / v, 0.7);
+    EXPECT_LT(d2 / v, 1.4);
+}
+
 TEST(Tools, BenchReportsEveryFigure) {
     int rc = 0;
     std::string json = mlt_test::tmp_path("bench.json");

@@ -33,8 +33,14 @@ GREEN_CORNELL = [0.14, 0.45, 0.091, 1.0]
 CORNELL_CAMERA = dict(translation=[0.0, 1.0, 3.4], yfov=0.6911)
 
 DOOR_GAP = 0.05      # free edge offset from the closed position, metres
-DOOR_WIDTH = 0.8
+DOOR_HOLE_X = (0.4, 1.2)
 DOOR_HEIGHT = 2.0
+DOOR_LIGHT = 9000.0  # lamp radiance (emissive strength)
+DOOR_LIGHT_SIZE = 0.6
+DOOR_LIGHT_XZ = (-0.5, -2.5)
+DOOR_EYE = [-1.9, 1.6, 4.8]
+DOOR_TARGET = [0.6, 0.7, 0.0]
+DOOR_YFOV = 1.0
 DOOR_THICKNESS = 0.04
 WALL_HALF = 0.005    # half spacing of the two dividing-wall faces
 
@@ -371,16 +377,44 @@ def closed_room(gltf, prefix, z_range, materials, skip_face):
                         materials.get(name, materials['default']))
 
 
-def door():
-    gltf = Gltf('door')
-    white = gltf.add_material('white', [0.7, 0.7, 0.7, 1.0])
-    grey = gltf.add_material('grey_floor', [0.4, 0.4, 0.4, 1.0])
-    light = gltf.add_emitter('light', strength=50.0)
-    hole_x, hole_top = (0.2, 1.0), DOOR_HEIGHT
+def look_at_quaternion(eye, target, up=(0.0, 1.0, 0.0)):
+    """Unit quaternion (x, y, z, w) turning a glTF camera (looking down -Z,
+    +Y up) at eye toward target."""
+    f = normalize(sub(target, eye))
+    r = normalize(cross(f, up))
+    u = cross(r, f)
+    # Rotation matrix columns: camera +X = r, +Y = u, +Z = -f.
+    m = [[r[0], u[0], -f[0]], [r[1], u[1], -f[1]], [r[2], u[2], -f[2]]]
+    tr = m[0][0] + m[1][1] + m[2][2]
+    if tr > 0.0:
+        s = math.sqrt(tr + 1.0) * 2.0
+        q = [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s]
+    elif m[0][0] > m[1][1] and m[0][0] > m[2][2]:
+        s = math.sqrt(1.0 + m[0][0] - m[1][1] - m[2][2]) * 2.0
+        q = [0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s, (m[2][1] - m[1][2]) / s]
+    elif m[1][1] > m[2][2]:
+        s = math.sqrt(1.0 + m[1][1] - m[0][0] - m[2][2]) * 2.0
+        q = [(m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s, (m[0][2] - m[2][0]) / s]
+    else:
+        s = math.sqrt(1.0 + m[2][2] - m[0][0] - m[1][1]) * 2.0
+        q = [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s]
+    return q
 
-    closed_room(gltf, 'view_', (0.0, 4.0), dict(default=white, floor=grey), 'far')
+
+def door():
+    """Veach's hard case (1997, fig. 11.3): the camera is in a room lit only
+    through a door ajar. The lamp hangs in the next room; the view room gets
+    a thin streak of direct light through the gap and everything else it
+    shows is lit indirectly, after one or more bounces on either side."""
+    gltf = Gltf('door')
+    white = gltf.add_material('white', [0.75, 0.75, 0.75, 1.0])
+    floor = gltf.add_material('wood_floor', [0.55, 0.42, 0.30, 1.0])
+    light = gltf.add_emitter('light', strength=DOOR_LIGHT)
+    hole_x, hole_top = DOOR_HOLE_X, DOOR_HEIGHT
+
+    closed_room(gltf, 'view_', (0.0, 5.0), dict(default=white, floor=floor), 'far')
     gltf.add_object('view_divider', wall_with_door(+WALL_HALF, +1, hole_x, hole_top), white)
-    closed_room(gltf, 'lit_', (-4.0, 0.0), dict(default=white), 'near')
+    closed_room(gltf, 'lit_', (-4.0, 0.0), dict(default=white, floor=floor), 'near')
     gltf.add_object('lit_divider', wall_with_door(-WALL_HALF, -1, hole_x, hole_top), white)
 
     # Thin faces lining the opening between the two divider faces.
@@ -391,17 +425,20 @@ def door():
     jamb.rect(1, hole_top, -1, hole_x, zs)
     gltf.add_object('door_frame', jamb, white)
 
-    # Door slab hinged at x=1.0, swung into the light room so the centre
-    # of its free edge sits DOOR_GAP behind the closed position.
-    angle = math.asin(DOOR_GAP / DOOR_WIDTH)
+    # Door slab hinged at the hole's +x side, swung into the lit room so
+    # the centre of its free edge sits DOOR_GAP behind the closed position.
+    width = hole_x[1] - hole_x[0]
+    angle = math.asin(DOOR_GAP / width)
     slab = Geometry()
     t = DOOR_THICKNESS * 0.5
-    slab.box([hole_x[1] - DOOR_WIDTH, 0.0, -t], [hole_x[1], DOOR_HEIGHT, t],
+    slab.box([hole_x[1] - width, 0.0, -t], [hole_x[1], DOOR_HEIGHT, t],
              angle=-angle, pivot=(hole_x[1], 0.0, 0.0))
     gltf.add_object('door_slab', slab, white)
 
-    ceiling_light(gltf, 1.0, 2.49, (0.0, -2.0), light)
-    gltf.add_camera([0.0, 1.3, 3.8], 0.9)
+    # The lamp: a downward-facing panel over the far half of the lit room.
+    ceiling_light(gltf, DOOR_LIGHT_SIZE, 2.49, DOOR_LIGHT_XZ, light)
+    eye, target = DOOR_EYE, DOOR_TARGET
+    gltf.add_camera(eye, DOOR_YFOV, rotation=look_at_quaternion(eye, target))
     return gltf
 
 

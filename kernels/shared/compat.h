@@ -30,6 +30,8 @@
 namespace mlt_cl {
 
 typedef unsigned int uint;
+typedef unsigned long ulong;   /* 64-bit on the LP64 hosts we build for (as glibc's ulong) */
+static_assert(sizeof(ulong) == 8, "OpenCL's ulong is 64-bit");
 
 struct float2 {
     float x, y;
@@ -77,6 +79,8 @@ inline float mix(float a, float b, float t) { return a + (b - a) * t; }
 inline float3 mix(float3 a, float3 b, float t) { return a + (b - a) * t; }
 inline float rsqrt(float x) { return 1.0f / std::sqrt(x); }
 inline float native_divide(float a, float b) { return a / b; }
+
+inline uint mul_hi(uint a, uint b) { return (uint)(((unsigned long long)a * b) >> 32); }
 
 inline int as_int(float f) { int i; std::memcpy(&i, &f, 4); return i; }
 inline uint as_uint(float f) { uint i; std::memcpy(&i, &f, 4); return i; }

@@ -1,37 +1,14 @@
-/* sampling.h: random numbers and warps from [0,1)^2, shared by host and device. */
+/* sampling.h: warps from [0,1)^2 and small helpers, shared by host and device
+ * (random numbers: rng.h). */
 #ifndef MLT_SAMPLING_H
 #define MLT_SAMPLING_H
 #include "compat.h"
+#include "rng.h"
 MLT_BEGIN
 
 #define MLT_PI 3.14159265358979323846f
 #define MLT_INV_PI 0.31830988618379067154f
 #define ONE_MINUS_EPS 0x1.fffffep-1f
-
-/* PCG output permutation used as a hash (Jarzynski & Olano 2020, "Hash
- * Functions for GPU Rendering"). */
-MLT_FN uint pcg_hash(uint v) {
-    uint state = v * 747796405u + 2891336453u;
-    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
-    return (word >> 22u) ^ word;
-}
-
-/* 24 random bits to a float in [0,1): never returns 1.0. */
-MLT_FN float uint_to_unit(uint x) { return (float)(x >> 8) * (1.0f / 16777216.0f); }
-
-/* Counter-based uniform number: the same (key, index, dim) always gives the same value. */
-MLT_FN float hash_uniform(uint key, uint index, uint dim) {
-    return uint_to_unit(pcg_hash(key ^ pcg_hash(index ^ pcg_hash(dim + 0x9e3779b9u))));
-}
-
-/* xorshift32 step for a per-work-item stream. */
-MLT_FN uint xorshift32(uint* s) {
-    uint x = *s;
-    x ^= x << 13; x ^= x >> 17; x ^= x << 5;
-    *s = x;
-    return x;
-}
-MLT_FN float rng_next(uint* s) { return uint_to_unit(xorshift32(s)); }
 
 MLT_FN float max3(float3 v) { return fmax(v.x, fmax(v.y, v.z)); }
 MLT_FN float luminance(float3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }

@@ -83,16 +83,19 @@ typedef struct MLT_ALIGN16 {
     float filter_norm;          /* 1 / integral of the truncated filter */
 } SceneInfo;
 
-/* Primary-sample dimensions: 2 for the film, then PATH_DIMS per bounce. */
-#define CAMERA_DIMS 2
-#define PATH_DIMS 7
-#define DIM_LOBE 0
-#define DIM_BSDF_U 1
-#define DIM_BSDF_V 2
-#define DIM_LIGHT_PICK 3
-#define DIM_LIGHT_U 4
-#define DIM_LIGHT_V 5
-#define DIM_RR 6
+/* Primary-sample dimensions: CAMERA_DIMS for the camera (film x, y; two kept
+ * for a lens), then PATH_DIMS per bounce, in two groups of four that are read
+ * together (light sample, then BSDF sample and roulette): one Philox call
+ * (four lanes, rng.h) serves a group when the numbers are independent. */
+#define CAMERA_DIMS 4
+#define PATH_DIMS 8
+#define DIM_LIGHT_PICK 0
+#define DIM_LIGHT_U 1
+#define DIM_LIGHT_V 2
+#define DIM_LOBE 4
+#define DIM_BSDF_U 5
+#define DIM_BSDF_V 6
+#define DIM_RR 7
 
 /* ---- Markov chains (kernels/mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
 
@@ -100,27 +103,33 @@ typedef struct MLT_ALIGN16 {
 #define KIND_LARGE 0            /* kind 0 is always the large step (fresh uniform u) */
 
 /* Mixture of mutation kinds for one generation: the same for every chain, so
- * each mutation is a valid Metropolis-Hastings kernel. Kind k > 0 is a Kelemen
- * small step with |delta| = hi * exp(-log(hi/lo) * xi) on each coordinate. */
+ * each mutation is a valid Metropolis-Hastings kernel. Kind k > 0 is a small
+ * step: every coordinate the path reads moves by a Gaussian of variance
+ * var_units[k] * 2^-VAR_UNIT_BITS, wrapped onto [0,1) (mutation.h). */
 typedef struct MLT_ALIGN16 {
     float cdf[MAX_KINDS];       /* cumulative selection probabilities */
-    float lo[MAX_KINDS];
-    float hi[MAX_KINDS];
+    uint var_units[MAX_KINDS];  /* small-step variance in units of 2^-VAR_UNIT_BITS (0 for the large step) */
     int num_kinds;
-    int dims;                   /* primary-sample dimensions per chain */
+    int dims;                   /* primary-sample dimensions a chain can hold (2 + 7 max depth) */
+    int stride;                 /* chains in the population: sample rows are dimension-major */
     float jump_cap2;            /* squared image-plane jump credited at most (statistics) */
-    int pad0;
+    int width, height;          /* film size, for the image-plane jump on the torus */
+    uint key0, key1;            /* Philox key of this population's random numbers (rng.h) */
 } MutationParams;
 
-/* Per-chain state that stays on the device. */
+/* Per-chain state that stays on the device. The primary sample vector itself
+ * lives in dimension-major rows beside it (value, and the clock when it was
+ * last written), drawn lazily: see mutation.h. */
 typedef struct MLT_ALIGN16 {
     float4 contrib;             /* C(u) rgb, w = F(u) */
     float fx, fy;               /* film position of u */
-    uint rng;                   /* xorshift32 state */
+    uint iter;                  /* steps made: the chain's counter in RNG_CHAIN */
     int kind;                   /* kind of the pending proposal */
     uint accepted, rejected;
     uint run;                   /* current run of rejections */
     uint longest_run;
+    uint clock_lo, clock_hi;    /* lazy clock: accepted small-step variance (2^-VAR_UNIT_BITS units), +1 per accepted large step */
+    uint large_lo, large_hi;    /* the clock at the last accepted large step or seeding */
 } ChainState;
 
 /* The evaluated proposal of one chain. */
@@ -128,7 +137,7 @@ typedef struct MLT_ALIGN16 {
     float4 contrib;             /* C(u') rgb, w = F(u') */
     float fx, fy;
     uint rays;
-    int pad0;
+    int n_read;                 /* 1 + the highest dimension the proposal's path read */
 } Proposal;
 
 /* Two per chain per step (proposal with a, current with 1 - a): rgb already C/F * weight. */
@@ -150,7 +159,7 @@ typedef struct MLT_ALIGN16 {
 } KindStats;
 
 /* Layout probe: what the device reports for sizeof/offsetof. */
-#define PROBE_COUNT 30
+#define PROBE_COUNT 32
 
 MLT_END
 #endif

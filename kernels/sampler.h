@@ -1,0 +1,132 @@
+/* sampler.h: where the path generator's primary sample numbers come from.
+ * trace_path (path.h) reads dimension d through sampler_get and nothing else:
+ *   SAMPLER_PT     independent numbers of (pixel, sample): the path tracer
+ *   SAMPLER_SEED   independent numbers of seed sample j of generation g, film
+ *                  dimensions stratified over the pixels (bootstrap, PMC seeds);
+ *                  with rows set, each number is also stored as the chain's state
+ *   SAMPLER_CHAIN  a Metropolis proposal drawn lazily (mutation.h): the chain's
+ *                  row is updated in place and the old value kept for accept.cl
+ *                  to restore on rejection */
+#ifndef MLT_SAMPLER_H
+#define MLT_SAMPLER_H
+#include "shared/mutation.h"
+#include "shared/rng.h"
+#include "shared/sampling.h"
+#include "shared/types.h"
+
+#define SAMPLER_PT 0
+#define SAMPLER_SEED 1
+#define SAMPLER_CHAIN 2
+
+/* A population's primary-sample rows, dimension-major: dimension d of chain i
+ * is at d * stride + i. b* hold the values a pending proposal replaced. */
+typedef struct {
+    __global float* u;
+    __global ulong* stamp;
+    __global float* bu;
+    __global ulong* bstamp;
+} ChainRows;
+
+typedef struct {
+    int mode;
+    uint k0, k1, a, b;          /* Philox key and the counter's first two words */
+    int width, height;          /* SAMPLER_SEED: film stratification */
+    ChainRows rows;             /* SAMPLER_CHAIN, or SAMPLER_SEED recording a chain start (rows.u != 0) */
+    uint chain, stride;
+    ulong clock, clock_new, large_clock;
+    uint step_units;
+    int large;
+    int n_read;                 /* 1 + the highest dimension read */
+    uint block;                 /* independent modes: dims 4 block .. 4 block + 3 are in `lanes` */
+    Rand4 lanes;
+} Sampler;
+
+/* Independent number of dimension d: lane d mod 4 of the Philox call for
+ * block d / 4, kept while the path reads the rest of the block. */
+static inline float independent_u(Sampler* s, int dim, uint stream) {
+    uint blk = (uint)dim >> 2;
+    if (blk != s->block) {
+        s->lanes = rng4(s->k0, s->k1, s->a, s->b, blk, stream);
+        s->block = blk;
+    }
+    int lane = dim & 3;
+    return uint_to_unit(lane == 0 ? s->lanes.x : lane == 1 ? s->lanes.y : lane == 2 ? s->lanes.z : s->lanes.w);
+}
+
+/* Seed/bootstrap sample j: film coordinates stratified over the pixels
+ * (j mod W*H), every other dimension independent. Callers draw a whole
+ * multiple of W*H samples, so every pixel gets the same number and the film
+ * density stays uniform. */
+static inline float seed_u(Sampler* s, int d) {
+    float r = independent_u(s, d, RNG_SEED);
+    uint pix = s->a % (uint)(s->width * s->height);
+    if (d == 0) return ((float)(pix % (uint)s->width) + r) / (float)s->width * ONE_MINUS_EPS;
+    if (d == 1) return ((float)(pix / (uint)s->width) + r) / (float)s->height * ONE_MINUS_EPS;
+    return r;
+}
+
+static inline Sampler sampler_pt(uint k0, uint k1, uint pixel, uint sample) {
+    Sampler s;
+    s.mode = SAMPLER_PT;
+    s.k0 = k0; s.k1 = k1; s.a = pixel; s.b = sample;
+    s.rows.u = 0;
+    s.n_read = 0;
+    s.block = 0xffffffffu;
+    return s;
+}
+
+static inline Sampler sampler_seed(uint k0, uint k1, uint j, uint g, int w, int h) {
+    Sampler s = sampler_pt(k0, k1, j, g);
+    s.mode = SAMPLER_SEED;
+    s.width = w; s.height = h;
+    return s;
+}
+
+static inline float sampler_get(Sampler* s, int dim) {
+    if (dim >= s->n_read) s->n_read = dim + 1;
+    if (s->mode == SAMPLER_PT) return independent_u(s, dim, RNG_PT);
+    if (s->mode == SAMPLER_SEED) {
+        float v = seed_u(s, dim);
+        if (s->rows.u) {
+            size_t at = (size_t)dim * s->stride + s->chain;
+            s->rows.u[at] = v;
+            s->rows.stamp[at] = s->clock_new;
+        }
+        return v;
+    }
+    size_t at = (size_t)dim * s->stride + s->chain;
+    float v = s->rows.u[at];
+    ulong st = s->rows.stamp[at];
+    if (st > s->clock) return v;  /* already drawn in this step */
+    s->rows.bu[at] = v;
+    s->rows.bstamp[at] = st;
+    Rand4 r = rng4(s->k0, s->k1, s->chain, s->b, (uint)dim, RNG_CHAIN);
+    float nv = lazy_propose(v, st, s->clock, s->large_clock, s->step_units, s->large, r);
+    s->rows.u[at] = nv;
+    s->rows.stamp[at] = s->clock_new;
+    return nv;
+}
+
+static inline ulong chain_clock(const ChainState* st) { return ((ulong)st->clock_hi << 32) | st->clock_lo; }
+static inline ulong chain_large_clock(const ChainState* st) { return ((ulong)st->large_hi << 32) | st->large_lo; }
+static inline void set_chain_clock(ChainState* st, ulong c) { st->clock_lo = (uint)c; st->clock_hi = (uint)(c >> 32); }
+static inline void set_chain_large_clock(ChainState* st, ulong c) { st->large_lo = (uint)c; st->large_hi = (uint)(c >> 32); }
+
+/* The sampler of chain i's pending proposal (its kind set by mutate.cl). */
+static inline Sampler sampler_chain(const __global MutationParams* p, const ChainState* st, ChainRows rows, uint chain) {
+    Sampler s;
+    s.mode = SAMPLER_CHAIN;
+    s.k0 = p->key0; s.k1 = p->key1; s.a = chain; s.b = st->iter;
+    s.rows = rows;
+    s.chain = chain;
+    s.stride = (uint)p->stride;
+    s.clock = chain_clock(st);
+    s.large_clock = chain_large_clock(st);
+    s.large = st->kind == KIND_LARGE;
+    s.step_units = s.large ? 0u : p->var_units[st->kind];
+    s.clock_new = clock_after(s.clock, s.large, s.step_units);
+    s.n_read = 0;
+    return s;
+}
+
+#endif
