@@ -40,7 +40,7 @@ static const char* kUsage =
     "  --integrator NAME     pt (path tracer), pssmlt (Kelemen PSSMLT) or pmc (PMC-ERPT) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
-    "  --max-depth D         maximum number of bounces [8]\n"
+    "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"

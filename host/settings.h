@@ -16,7 +16,7 @@ struct RenderSettings {
     std::string features;              // "" (from the scene) or "generic"
     int spp = 0;                       // samples per pixel (0: time or default)
     double time_limit = 0;             // seconds (0: none)
-    int max_depth = 8;                 // bounces
+    int max_depth = 64;                // bounces (docs/design.md: the door needs 32+)
     int rr_depth = 3;                  // Russian roulette from this bounce on
     uint32_t seed = 1;
     int width = 0, height = 0;
