@@ -214,7 +214,7 @@ ChainBench chain_bench(Device& dev, const Scene& s, const FlatBvh& bvh, const Be
     std::vector<unsigned> starts = resample_systematic(f, n, rng);
     starts.resize(n, 0u);  // all at sample 0 if none carries light
     cp.seed(starts, 0);
-    cp.set_mixture(default_mixture(cs));
+    cp.set_mixture(default_mixture(cs, s.camera.width));
     cp.run(n, 1, 1.0f);  // PoCL compiles a kernel at its first launch
     cp.step(n, 1.0f);
     dev.finish();

@@ -10,14 +10,25 @@
 namespace mlt {
 
 double MutationKind::sigma() const { return std::sqrt(std::ldexp((double)var_units, -VAR_UNIT_BITS)); }
+double MutationKind::cam_sigma() const { return std::sqrt(std::ldexp((double)cam_var_units, -VAR_UNIT_BITS)); }
+
+static unsigned var_units_of(double sigma) {
+    return (unsigned)std::clamp(std::round(std::ldexp(sigma * sigma, VAR_UNIT_BITS)), 1.0, 4294967295.0);
+}
 
 MutationKind small_step_kind(double sigma) {
     MutationKind k;
-    double units = std::round(std::ldexp(sigma * sigma, VAR_UNIT_BITS));
-    k.var_units = (unsigned)std::clamp(units, 1.0, 4294967295.0);
+    k.var_units = k.cam_var_units = var_units_of(sigma);
     char name[64];
     std::snprintf(name, sizeof name, "small[%.3g]", k.sigma());
     k.name = name;
+    return k;
+}
+
+MutationKind film_step_kind(double sigma, const std::string& label) {
+    MutationKind k;
+    k.cam_var_units = var_units_of(sigma);
+    k.name = "film[" + label + "]";
     return k;
 }
 
@@ -30,6 +41,7 @@ MutationParams MutationMixture::params() const {
         acc += weights[k];
         p.cdf[k] = (float)acc;
         p.var_units[k] = kinds[k].var_units;
+        p.cam_var_units[k] = kinds[k].cam_var_units;
     }
     p.cdf[kinds.size() - 1] = 1.0f;
     for (size_t k = kinds.size(); k < MAX_KINDS; ++k) p.cdf[k] = 1.0f;
@@ -53,25 +65,45 @@ static bool parse_sigma(const std::string& tok, double* out) {
     return true;
 }
 
-MutationMixture default_mixture(const RenderSettings& st) {
+MutationMixture default_mixture(const RenderSettings& st, int image_width) {
     MutationMixture m;
     m.kinds.push_back({"large", 0});
-    std::stringstream ss(st.small_steps);
+    const std::string small_steps = st.small_steps_or_default();
+    const double large_step = st.large_step_or_default();
+    std::stringstream ss(small_steps == "none" ? "" : small_steps);
     std::string tok;
     while (std::getline(ss, tok, ',')) {
         double sigma = 0;
         // sigma^2 in 2^-36 units must be at least one unit and fit 32 bits: 3.8e-6 <= sigma < 0.25.
         if (!parse_sigma(tok, &sigma) || !(sigma >= 4e-6 && sigma < 0.25))
-            throw InputError("--small-steps '" + st.small_steps +
+            throw InputError("--small-steps '" + small_steps +
                              "': expected standard deviations s,s,... (a number or 1/N) with 4e-6 <= s < 0.25");
         m.kinds.push_back(small_step_kind(sigma));
     }
+    const double width = std::max(1, image_width);
+    if (st.film_steps.empty()) {
+        // 2 and 8 pixels, no more than an eighth of a small image's width.
+        for (double px : {2.0, 8.0}) {
+            char label[32];
+            px = std::min(px, width / 8);
+            std::snprintf(label, sizeof label, "%gpx", px);
+            m.kinds.push_back(film_step_kind(px / width, label));
+        }
+    }
+    std::stringstream fs(st.film_steps == "none" ? "" : st.film_steps);
+    while (std::getline(fs, tok, ',')) {
+        double px = 0;
+        if (!parse_sigma(tok, &px) || !(px > 0 && px / width >= 4e-6 && px / width < 0.25))
+            throw InputError("--film-steps '" + st.film_steps +
+                             "': expected standard deviations in pixels p,p,... with 0 < p < width / 4");
+        m.kinds.push_back(film_step_kind(px / width, tok + "px"));
+    }
     if (m.kinds.size() < 2 || m.kinds.size() > MAX_KINDS)
         throw InputError("--small-steps: between 1 and " + std::to_string(MAX_KINDS - 1) + " small-step kinds");
-    if (!(st.large_step >= 0 && st.large_step <= 1)) throw InputError("--large-step must be in [0, 1]");
+    if (!(large_step >= 0 && large_step <= 1)) throw InputError("--large-step must be in [0, 1]");
     m.jump_cap = (float)st.jump_cap;
-    m.weights.push_back(st.large_step);
-    for (size_t k = 1; k < m.kinds.size(); ++k) m.weights.push_back((1.0 - st.large_step) / (m.kinds.size() - 1));
+    m.weights.push_back(large_step);
+    for (size_t k = 1; k < m.kinds.size(); ++k) m.weights.push_back((1.0 - large_step) / (m.kinds.size() - 1));
     return m;
 }
 

@@ -13,11 +13,15 @@ namespace mlt {
 
 struct MutationKind {
     std::string name;
-    unsigned var_units = 0;   // small step: Gaussian variance in 2^-VAR_UNIT_BITS units; 0 for the large step
-    double sigma() const;     // the small step's standard deviation on [0,1)
+    unsigned var_units = 0;      // path coordinates: Gaussian variance in 2^-VAR_UNIT_BITS units (0: large step or film step)
+    unsigned cam_var_units = 0;  // camera coordinates: the same
+    double sigma() const;        // the path coordinates' standard deviation on [0,1)
+    double cam_sigma() const;    // the camera coordinates'
 };
-// A small-step kind of standard deviation sigma (rounded to whole variance units).
+// A small step: every coordinate moves by N(0, sigma^2) (rounded to whole variance units).
 MutationKind small_step_kind(double sigma);
+// A film step: the camera coordinates move by N(0, sigma^2), everything else stays.
+MutationKind film_step_kind(double sigma, const std::string& label);
 
 // The mixture: kind 0 is the large step, then the small-step sizes.
 struct MutationMixture {
@@ -28,9 +32,10 @@ struct MutationMixture {
     MutationParams params() const;
 };
 // Parses settings.small_steps (standard deviations "s,s,..."; each a number or
-// 1/N); large step weight large_step, the small steps share the rest equally.
-// Throws InputError on a bad list.
-MutationMixture default_mixture(const RenderSettings& st);
+// 1/N) and settings.film_steps (film-step standard deviations in pixels of the
+// image width); large step weight large_step, the other kinds share the rest
+// equally. Throws InputError on a bad list.
+MutationMixture default_mixture(const RenderSettings& st, int image_width);
 
 // Host copy of one batch's per-kind statistics, in double.
 struct KindTotals {

@@ -55,15 +55,19 @@ static const char* kUsage =
     "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
     "\n"
     "Markov-chain options (pssmlt, pmc):\n"
-    "  --chains N            population size [8192 per CPU / 4096 per GPU compute unit, <= pixels/4]\n"
-    "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [4 per chain, at least 65536]\n"
-    "  --large-step P        large-step probability (pssmlt), initial large-step weight (pmc) [0.3, Kelemen 2002]\n"
-    "  --small-steps LIST    Kelemen small-step kinds as lo:hi,... [1/4096:1/256,1/1024:1/64,1/64:1/8]\n"
-    "  --chain-length L      pmc: mutations per chain [32; Cline 2005 uses ~100]\n"
-    "  --seeds-per-chain S   pmc: seed paths per generation per chain of the population [8]\n"
-    "  --energy-quantum E    pmc: energy per chain e_d [0: total seed energy / population]\n"
+    "  --chains N            population size [pssmlt: expected mutations / 20000, at least compute units x\n"
+    "                        work-group x 8 (CPU) or 16 (GPU); pmc: that least number]\n"
+    "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [100 per chain, whole pixel passes]\n"
+    "  --large-step P        large-step probability (pssmlt) or weight (pmc) [pssmlt 0.3 (Kelemen 2002), pmc 0.1]\n"
+    "  --small-steps LIST    Gaussian small steps: standard deviations on [0,1), each a number or 1/N, or none\n"
+    "                        [pssmlt 1/1024,1/128,1/16; pmc 1/1024,1/128]\n"
+    "  --film-steps LIST     film steps: standard deviations in pixels of a move of the image point alone,\n"
+    "                        every later number kept, or none [2,8]\n"
+    "  --chain-length L      pmc: mutations per chain [256]\n"
+    "  --seeds-per-chain S   pmc: seed paths per generation per chain started [256]\n"
+    "  --energy-quantum E    pmc: energy per chain e_d [0: total seed energy / chains per generation]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
-    "  --adapt-rate R        pmc: blend of new weights per generation [0.5]\n"
+    "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
     "Ctrl-C stops the render and still writes the image so far.\n";
 
@@ -155,6 +159,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--bootstrap") st.bootstrap = (int)parse_number(a, next(), 1, 1 << 30);
         else if (a == "--large-step") st.large_step = parse_number(a, next(), 0, 1);
         else if (a == "--small-steps") st.small_steps = next();
+        else if (a == "--film-steps") st.film_steps = next();
         else if (a == "--chain-length") st.chain_length = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);

@@ -58,13 +58,18 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
-    MutationMixture mix0 = default_mixture(st);
+    MutationMixture mix0 = default_mixture(st, scene.camera.width);
     for (auto& k : mix0.kinds) sh.kind_names.push_back(k.name);
     // Every device-generation's film is an unbiased image (docs/pmc.md); they
     // are averaged with weights fixed before they run: the generation's seed
     // count (its variance falls as 1/seeds), times the fraction of its
     // mutations that ran when a render is cut mid-generation.
     double generations = 0, weight_sum = 0, seeds_total = 0;
+    struct DeviceShare {
+        int chains = 0, seeds_per_generation = 0;
+        double generations = 0, weight = 0;
+    };
+    std::vector<DeviceShare> shares(ctx.devices.size());
     std::vector<std::vector<double>> weight_history;  // device 0's
     std::vector<long long> chains_history;
     std::vector<double> ed_history;
@@ -129,6 +134,10 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                 for (size_t i = 0; i < local.size(); ++i) sh.film[i] += (double)nseed * local[i];
                 weight_sum += (double)nseed * frac;
                 seeds_total += nseed;
+                shares[di].chains = n;
+                shares[di].seeds_per_generation = nseed;
+                shares[di].generations += frac;
+                shares[di].weight += (double)nseed * frac;
                 sh.merge_kinds(kinds);
                 sh.mutations += steps_done;
                 sh.chains_total += (long long)list.size();
@@ -166,7 +175,12 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
       << ",\n  \"bytes_per_chain\": " << sh.bytes_per_chain << ",\n  \"chain_length\": " << st.chain_length
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
-      << ",\n  \"longest_rejection_run\": " << sh.longest_run << ",\n  \"chains_per_generation\": [";
+      << ",\n  \"longest_rejection_run\": " << sh.longest_run << ",\n  \"devices\": [";
+    for (size_t d = 0; d < shares.size(); ++d)
+        o << (d ? ", " : "") << "{\"chains\": " << shares[d].chains << ", \"seeds_per_generation\": "
+          << shares[d].seeds_per_generation << ", \"generations\": " << shares[d].generations
+          << ", \"weight_share\": " << shares[d].weight / std::max(1e-300, weight_sum) << "}";
+    o << "],\n  \"chains_per_generation\": [";
     for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
     o << "],\n  \"energy_quantum_per_generation\": [";
     for (size_t g = 0; g < ed_history.size(); ++g) o << (g ? ", " : "") << ed_history[g];

@@ -30,7 +30,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
-    MutationMixture mix = default_mixture(st);
+    MutationMixture mix = default_mixture(st, scene.camera.width);
     for (auto& k : mix.kinds) sh.kind_names.push_back(k.name);
     double boot_sum = 0, boot_n = 0;
     // b from the bootstrap and all large-step proposals (uniform samples of u); under sh.mu.

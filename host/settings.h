@@ -27,21 +27,29 @@ struct RenderSettings {
     int reference_parts = 2;           // mlt reference: independent parts
     std::string variance_out;          // mlt reference: per-pixel variance image
 
-    // Markov chains (pssmlt, pmc). Defaults from the literature: large-step
-    // probability 0.3 and small steps 1/1024..1/64 (Kelemen et al. 2002);
-    // ERPT chains of ~100 mutations in Cline et al. 2005; 32 here, with 8 seed
-    // paths per chain, so a fifth of the work draws new seeds (the image mean
-    // converges like a path tracer's over the seeds).
-    int chains = 0;                    // population size (0: from the device)
-    int bootstrap = 0;                 // bootstrap samples (0: 4 per chain, at least 2^16)
-    double large_step = 0.3;           // PSSMLT large-step probability; PMC initial weight
-    std::string small_steps = "1/1024,1/128,1/16";  // Gaussian small-step standard deviations
-    int chain_length = 32;             // PMC: mutations per chain (L)
-    int seeds_per_chain = 8;           // PMC: seed paths per generation = this x population
-    double energy_quantum = 0;         // PMC: e_d (0: chosen so the population fills the device)
+    // Markov chains (pssmlt, pmc). Measured defaults (docs/pmc.md, "Defaults"):
+    // PSSMLT keeps Kelemen et al. 2002's large-step probability 0.3; both add
+    // film steps of 2 and 8 pixels, which move the image point and keep the
+    // path's local directions; PMC-ERPT runs few, long chains (256 mutations,
+    // one per 256 seeds) with large steps at 0.1 and fixed weights.
+    int chains = 0;                    // population size (0: population.h's rule)
+    int bootstrap = 0;                 // bootstrap samples (0: 100 per chain, at least one pixel pass)
+    double large_step = -1;            // PSSMLT large-step probability; PMC large-step weight (<0: 0.3 / 0.1)
+    std::string small_steps;           // Gaussian small-step standard deviations ("": 1/1024,1/128,1/16 / 1/1024,1/128)
+    std::string film_steps;            // film-step standard deviations in pixels ("": 2,8, each at most
+                                       // an eighth of the image width; "none": no film steps)
+    int chain_length = 256;            // PMC: mutations per chain (L)
+    int seeds_per_chain = 256;         // PMC: seed paths per generation per chain started
+    double energy_quantum = 0;         // PMC: e_d (0: total seed energy / chains per generation)
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
-    double adapt_rate = 0.5;           // PMC: blend of old and new weights per generation
+    double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)
     double jump_cap = 16;              // PMC: image-plane jump (pixels) credited at most
+
+    bool is_pmc() const { return integrator == "pmc"; }
+    double large_step_or_default() const { return large_step >= 0 ? large_step : (is_pmc() ? 0.1 : 0.3); }
+    std::string small_steps_or_default() const {
+        return !small_steps.empty() ? small_steps : (is_pmc() ? "1/1024,1/128" : "1/1024,1/128,1/16");
+    }
 };
 
 }  // namespace mlt

@@ -20,21 +20,23 @@ static inline int accept_chain(const __global MutationParams* p, ChainState* st,
     float j2 = film_jump2(pr->fx, pr->fy, st->fx, st->fy, (float)p->width, (float)p->height);
     int accepted = rng_u01(p->key0, p->key1, chain, st->iter, DIM_ACCEPT, RNG_CHAIN) < a;
     int large = st->kind == KIND_LARGE;
-    ulong clock = chain_clock(st);
+    ulong clock[2] = {chain_clock(st, 0), chain_clock(st, 1)};
     if (accepted) {
-        ulong c = clock_after(clock, large, large ? 0u : p->var_units[st->kind]);
-        set_chain_clock(st, c);
-        if (large) set_chain_large_clock(st, c);
+        for (int c = 0; c < 2; ++c) {
+            ulong now = clock_after(clock[c], large, large ? 0u : (c ? p->cam_var_units : p->var_units)[st->kind]);
+            set_chain_clock(st, c, now);
+            if (large) set_chain_large_clock(st, c, now);
+        }
         st->contrib = fp_ok ? pr->contrib : (float4)(0.0f);
         st->fx = pr->fx;
         st->fy = pr->fy;
         st->accepted++;
         st->run = 0u;
     } else {
-        /* Coordinates written in this step carry a stamp past the clock. */
+        /* Coordinates written in this step carry a stamp past their clock. */
         for (int d = 0; d < pr->n_read; ++d) {
             size_t at = (size_t)d * (uint)p->stride + chain;
-            if (rows.stamp[at] > clock) {
+            if (rows.stamp[at] > clock[d < CAMERA_DIMS]) {
                 rows.u[at] = rows.bu[at];
                 rows.stamp[at] = rows.bstamp[at];
             }

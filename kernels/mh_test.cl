@@ -16,14 +16,13 @@ __kernel void seed_target(const __global MutationParams* params, const __global 
     int i = get_global_id(0);
     if (i >= n) return;
     ChainState st = chains[i];
-    ulong c = chain_clock(&st) + 1ul;
+    ulong c[2];
+    seed_chain_clocks(&st, c);
     for (int d = 0; d < dims; ++d) {
         size_t at = (size_t)d * (uint)params->stride + (uint)i;
         rows_u[at] = u0[at];
-        rows_stamp[at] = c;
+        rows_stamp[at] = c[d < CAMERA_DIMS];
     }
-    set_chain_clock(&st, c);
-    set_chain_large_clock(&st, c);
     st.contrib = (float4)(f0, f0, f0, f0);
     st.fx = u0[i];
     st.fy = 0.0f;

@@ -33,8 +33,9 @@ typedef struct {
     int width, height;          /* SAMPLER_SEED: film stratification */
     ChainRows rows;             /* SAMPLER_CHAIN, or SAMPLER_SEED recording a chain start (rows.u != 0) */
     uint chain, stride;
-    ulong clock, clock_new, large_clock;
-    uint step_units;
+    /* Lazy clocks (mutation.h), [0] path coordinates, [1] camera coordinates. */
+    ulong clock[2], clock_new[2], large_clock[2];
+    uint step_units[2];
     int large;
     int n_read;                 /* 1 + the highest dimension read */
     uint block;                 /* independent modes: dims 4 block .. 4 block + 3 are in `lanes` */
@@ -90,27 +91,48 @@ static inline float sampler_get(Sampler* s, int dim) {
         if (s->rows.u) {
             size_t at = (size_t)dim * s->stride + s->chain;
             s->rows.u[at] = v;
-            s->rows.stamp[at] = s->clock_new;
+            s->rows.stamp[at] = s->clock_new[dim < CAMERA_DIMS];
         }
         return v;
     }
+    int c = dim < CAMERA_DIMS;
     size_t at = (size_t)dim * s->stride + s->chain;
     float v = s->rows.u[at];
     ulong st = s->rows.stamp[at];
-    if (st > s->clock) return v;  /* already drawn in this step */
+    if (st > s->clock[c]) return v;  /* already drawn in this step */
     s->rows.bu[at] = v;
     s->rows.bstamp[at] = st;
     Rand4 r = rng4(s->k0, s->k1, s->chain, s->b, (uint)dim, RNG_CHAIN);
-    float nv = lazy_propose(v, st, s->clock, s->large_clock, s->step_units, s->large, r);
+    float nv = lazy_propose(v, st, s->clock[c], s->large_clock[c], s->step_units[c], s->large, r);
     s->rows.u[at] = nv;
-    s->rows.stamp[at] = s->clock_new;
+    s->rows.stamp[at] = s->clock_new[c];
     return nv;
 }
 
-static inline ulong chain_clock(const ChainState* st) { return ((ulong)st->clock_hi << 32) | st->clock_lo; }
-static inline ulong chain_large_clock(const ChainState* st) { return ((ulong)st->large_hi << 32) | st->large_lo; }
-static inline void set_chain_clock(ChainState* st, ulong c) { st->clock_lo = (uint)c; st->clock_hi = (uint)(c >> 32); }
-static inline void set_chain_large_clock(ChainState* st, ulong c) { st->large_lo = (uint)c; st->large_hi = (uint)(c >> 32); }
+/* A chain's lazy clocks: cam 0 for the path coordinates, 1 for the camera's. */
+static inline ulong chain_clock(const ChainState* st, int cam) {
+    return cam ? ((ulong)st->cam_hi << 32) | st->cam_lo : ((ulong)st->clock_hi << 32) | st->clock_lo;
+}
+static inline ulong chain_large_clock(const ChainState* st, int cam) {
+    return cam ? ((ulong)st->cam_large_hi << 32) | st->cam_large_lo : ((ulong)st->large_hi << 32) | st->large_lo;
+}
+static inline void set_chain_clock(ChainState* st, int cam, ulong c) {
+    if (cam) { st->cam_lo = (uint)c; st->cam_hi = (uint)(c >> 32); }
+    else { st->clock_lo = (uint)c; st->clock_hi = (uint)(c >> 32); }
+}
+static inline void set_chain_large_clock(ChainState* st, int cam, ulong c) {
+    if (cam) { st->cam_large_lo = (uint)c; st->cam_large_hi = (uint)(c >> 32); }
+    else { st->large_lo = (uint)c; st->large_hi = (uint)(c >> 32); }
+}
+/* Seeding is an accepted large step of both clocks (seed.cl, and the tests'
+ * seeding); returns the new clocks' values in c[0], c[1]. */
+static inline void seed_chain_clocks(ChainState* st, ulong* c) {
+    for (int k = 0; k < 2; ++k) {
+        c[k] = chain_clock(st, k) + 1ul;
+        set_chain_clock(st, k, c[k]);
+        set_chain_large_clock(st, k, c[k]);
+    }
+}
 
 /* The sampler of chain i's pending proposal (its kind set by mutate.cl). */
 static inline Sampler sampler_chain(const __global MutationParams* p, const ChainState* st, ChainRows rows, uint chain) {
@@ -120,11 +142,14 @@ static inline Sampler sampler_chain(const __global MutationParams* p, const Chai
     s.rows = rows;
     s.chain = chain;
     s.stride = (uint)p->stride;
-    s.clock = chain_clock(st);
-    s.large_clock = chain_large_clock(st);
     s.large = st->kind == KIND_LARGE;
-    s.step_units = s.large ? 0u : p->var_units[st->kind];
-    s.clock_new = clock_after(s.clock, s.large, s.step_units);
+    s.step_units[0] = s.large ? 0u : p->var_units[st->kind];
+    s.step_units[1] = s.large ? 0u : p->cam_var_units[st->kind];
+    for (int c = 0; c < 2; ++c) {
+        s.clock[c] = chain_clock(st, c);
+        s.large_clock[c] = chain_large_clock(st, c);
+        s.clock_new[c] = clock_after(s.clock[c], s.large, s.step_units[c]);
+    }
     s.n_read = 0;
     return s;
 }

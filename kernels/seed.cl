@@ -29,7 +29,7 @@ __kernel void bootstrap(SCENE_PARAMS, uint k0, uint k1, uint gen, uint first, in
 }
 
 /* Chain i starts at seed sample seed_index[i]. Seeding acts as an accepted
- * large step: the clock advances by one, so every number the slot held before
+ * large step: the clocks advance by one, so every number the slot held before
  * is older than the new large step and is drawn fresh when read (mutation.h);
  * the numbers the seed path read are stored as the chain's state. */
 __kernel void seed_chains(SCENE_PARAMS, const __global MutationParams* params, const __global uint* seed_index, int n,
@@ -42,7 +42,7 @@ __kernel void seed_chains(SCENE_PARAMS, const __global MutationParams* params, c
     smp.rows = ROWS_ARGS;
     smp.chain = (uint)i;
     smp.stride = (uint)params->stride;
-    smp.clock_new = chain_clock(&st) + 1ul;
+    seed_chain_clocks(&st, smp.clock_new);
     uint rays = 0;
     float fx, fy;
     float3 c = eval_seed(&s, &smp, &rays, &fx, &fy);
@@ -51,8 +51,6 @@ __kernel void seed_chains(SCENE_PARAMS, const __global MutationParams* params, c
     st.contrib = (float4)(c, f);
     st.fx = fx;
     st.fy = fy;
-    set_chain_clock(&st, smp.clock_new);
-    set_chain_large_clock(&st, smp.clock_new);
     st.kind = 0;
     st.accepted = st.rejected = st.run = st.longest_run = 0u;
     chains[i] = st;

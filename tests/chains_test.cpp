@@ -219,6 +219,52 @@ TEST(Chains, PendingStepsComposeAndLargeStepsRefresh) {
     EXPECT_GT(p, 1e-3);
 }
 
+// A film step moves the camera coordinates by N(0, sigma_f^2) and keeps every
+// path coordinate (CAMERA_DIMS and up) as it was; the path coordinates' own
+// clock counts only the small steps, so one read after 16 mixed steps has
+// moved by N(0, sum of the small steps' variances).
+TEST(Chains, FilmStepsMoveOnlyTheCamera) {
+    const int n = 1 << 15, dims = CAMERA_DIMS + 2, every = 16;
+    const double sf = 1.0 / 64;
+    Stages s(n, dims);
+    MutationMixture m = mixture(0, {1.0 / 512}, {1});
+    m.kinds.push_back(film_step_kind(sf, "test"));
+    m.weights = {0.0, 0.5, 0.5};
+    s.set_mixture(m);
+    std::vector<float> u0((size_t)n * dims);
+    std::mt19937 rng(8);
+    std::uniform_real_distribution<float> U(0, 1);
+    for (float& v : u0) v = U(rng);
+    s.seed(u0, 1.0f);
+    // Reads dims 0 .. CAMERA_DIMS (camera and the first path coordinate) every
+    // step, and the last path coordinate at steps 0 and 16.
+    const float reads = (float)(CAMERA_DIMS + 1), last = (float)every;
+    s.step(TARGET_FLAT, reads, last);
+    auto before = s.read<float>(s.u, u0.size());
+    std::vector<double> z_cam, z_path;
+    size_t moved_by_film = 0;
+    std::vector<float> prev = before;
+    for (int t = 1; t <= every; ++t) {
+        s.step(TARGET_FLAT, reads, last);
+        auto now = s.read<float>(s.u, u0.size());
+        for (int i = 0; i < n; ++i)
+            if (s.kind(i, (uint)t) == 2) {  // the film step
+                z_cam.push_back(wrapped(s.value(prev, 0, i), s.value(now, 0, i)) / sf);
+                moved_by_film += s.value(prev, CAMERA_DIMS, i) != s.value(now, CAMERA_DIMS, i);
+            }
+        prev = now;
+    }
+    for (int i = 0; i < n; ++i) {
+        double var = 0;
+        for (uint t = 1; t <= (uint)every; ++t)
+            if (s.kind(i, t) == 1) var += std::ldexp((double)s.p.var_units[1], -VAR_UNIT_BITS);
+        if (var > 0) z_path.push_back(wrapped(s.value(before, dims - 1, i), s.value(prev, dims - 1, i)) / std::sqrt(var));
+    }
+    EXPECT_EQ(moved_by_film, 0u) << "a film step changed a path coordinate";
+    EXPECT_GT(normal_pvalue(z_cam, "film steps, camera displacement / sigma_f"), 1e-3);
+    EXPECT_GT(normal_pvalue(z_path, "path coordinate after 16 mixed steps / sqrt(small-step variances)"), 1e-3);
+}
+
 // A rejected proposal leaves the state exactly as it was (values and stamps),
 // whatever the proposal read.
 TEST(Chains, RejectionRestoresTheStateExactly) {
@@ -403,7 +449,7 @@ TEST(Chains, FusedLaunchEqualsTheStageKernels) {
         std::vector<float> f = cp.bootstrap(0, 0, 32 * 32 * 4);
         std::mt19937 rng(1);
         cp.seed(resample_systematic(f, n, rng), 0);
-        cp.set_mixture(default_mixture(st));
+        cp.set_mixture(default_mixture(st, 32));
         if (fused) cp.run(n, steps, 1.0f);
         else
             for (int k = 0; k < steps; ++k) cp.step(n, 1.0f);

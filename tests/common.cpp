@@ -66,10 +66,10 @@ std::string furnace_scene(double albedo, double emission, double scale, double o
 }
 
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd) {
+                   double max_rel_sd, const mlt::RenderSettings& base) {
     SCOPED_TRACE(integrator + " " + path);
     auto ls = load(path, 24, 24);
-    mlt::RenderSettings st;
+    mlt::RenderSettings st = base;
     st.integrator = integrator;
     st.spp = spp;
     st.max_depth = max_depth;

@@ -54,8 +54,9 @@ double pmc_mean_tolerance(const mlt::RenderStats& rs, double value);
 std::string furnace_scene(double albedo, double emission, double scale = 1.0, double offset = 0.0);
 // Renders a furnace at 24x24 and checks the image mean against `expected` (5
 // standard errors) and every pixel against 6 pixel standard deviations.
-// max_rel_sd bounds the pixel spread (default: 0.1 of the answer for pt, 0.3 for chains).
+// max_rel_sd bounds the pixel spread (default: 0.1 of the answer for pt, 0.3 for chains);
+// other settings come from base.
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd = 0);
+                   double max_rel_sd = 0, const mlt::RenderSettings& base = mlt::RenderSettings());
 
 }  // namespace mlt_test

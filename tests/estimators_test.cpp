@@ -63,6 +63,8 @@ TEST(Estimators, PmcCutMidGenerationKeepsTheFurnaceValue) {
     st.integrator = "pmc";
     st.max_depth = 64;
     st.chains = 64;
+    st.seeds_per_chain = 8;
+    st.chain_length = 32;
     // 24x24, 64 chains: 576 seeds and 128 chains x 32 mutations per
     // generation, 4672 evaluations: spp 3 (1728) stops in the first
     // generation, spp 12 (6912) in the second.

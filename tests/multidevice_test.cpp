@@ -3,12 +3,15 @@
 // when both share the work (films and statistics merged on the host).
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
 
 #include "common.h"
 
 namespace {
 
-double furnace_mean_on_two_devices(const std::string& integrator, int spp) {
+double furnace_mean_on_two_devices(const std::string& integrator, int spp, const std::string& extra = "") {
     mlt_test::ensure_tmp_dir();
     std::string out = mlt_test::tmp_path("two_devices_" + integrator + ".exr");
     std::string log = mlt_test::tmp_path("two_devices_" + integrator + ".log");
@@ -17,7 +20,7 @@ double furnace_mean_on_two_devices(const std::string& integrator, int spp) {
                       "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR + "/pocl-cache timeout 300 " + MLT_BINARY_DIR +
                       "/mlt render " + mlt_test::scene_path("furnace.gltf") +
                       " --width 24 --height 24 --spp " + std::to_string(spp) + " --max-depth 64 --device all --quiet --integrator " +
-                      integrator + " -o " + out + " > " + log + " 2>&1";
+                      integrator + " -o " + out + " " + extra + " > " + log + " 2>&1";
     int rc = std::system(cmd.c_str());
     EXPECT_EQ(rc, 0) << cmd;
     int w = 0, h = 0;
@@ -35,5 +38,45 @@ double furnace_mean_on_two_devices(const std::string& integrator, int spp) {
 TEST(MultiDevice, PathTracerFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pt", 128), 2.0, 0.04); }
 TEST(MultiDevice, PssmltFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pssmlt", 128), 2.0, 0.04); }
 TEST(MultiDevice, PmcFurnace) { EXPECT_NEAR(furnace_mean_on_two_devices("pmc", 1024), 2.0, 0.04); }
+
+}  // namespace
+
+namespace {
+
+// PMC on two devices of unequal populations (the pthread device has two
+// compute units, basic one: 128 and 64 chains here): every device-generation's
+// image is unbiased, and they are averaged with weights fixed in advance, the
+// generation's seed count (its variance falls as 1/seeds), so the small
+// population does not dominate the noise. The statistics report each device's
+// share; it must equal seeds x generations over the total, and the image the
+// furnace value.
+TEST(MultiDevice, PmcWeighsGenerationsBySeeds) {
+    std::string json = mlt_test::tmp_path("two_devices_pmc.json");
+    double mean = furnace_mean_on_two_devices("pmc", 1024, "--stats " + json);
+    EXPECT_NEAR(mean, 2.0, 0.04);
+    std::ifstream f(json);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    std::string s = ss.str();
+    std::vector<double> chains, seeds, gens, share;
+    for (size_t pos = s.find("{\"chains\": "); pos != std::string::npos; pos = s.find("{\"chains\": ", pos + 1)) {
+        auto num = [&](const char* key) {
+            size_t k = s.find(key, pos);
+            return std::atof(s.c_str() + k + std::strlen(key));
+        };
+        chains.push_back(num("\"chains\": "));
+        seeds.push_back(num("\"seeds_per_generation\": "));
+        gens.push_back(num("\"generations\": "));
+        share.push_back(num("\"weight_share\": "));
+    }
+    ASSERT_EQ(chains.size(), 2u) << s;
+    EXPECT_NE(chains[0], chains[1]) << "the two PoCL devices get unequal populations";
+    double total = seeds[0] * gens[0] + seeds[1] * gens[1];
+    for (int d = 0; d < 2; ++d) {
+        std::printf("device %d: %g chains, %g seeds per generation, %.2f generations, weight share %.3f\n", d, chains[d],
+                    seeds[d], gens[d], share[d]);
+        EXPECT_NEAR(share[d], seeds[d] * gens[d] / total, 1e-3);
+    }
+}
 
 }  // namespace

@@ -46,8 +46,13 @@ TEST(Stress, LongPathsFurnace) {
     double expected = le * (1 - std::pow(rho, 1001)) / (1 - rho);
     // 64 evaluations per pixel of ~600 bounces each; the chains get few
     // mutations per chain at this budget, hence the looser spread bound (0.5).
+    // PMC's default generation (256 seeds per chain, 256 mutations each) is
+    // larger than this whole budget, so it runs shorter generations here.
+    RenderSettings small_generations;
+    small_generations.seeds_per_chain = 8;
+    small_generations.chain_length = 32;
     for (const char* integ : kIntegrators)
-        mlt_test::check_furnace(path, expected, 64, 1000, integ, std::string(integ) == "pt" ? 0.1 : 0.5);
+        mlt_test::check_furnace(path, expected, 64, 1000, integ, std::string(integ) == "pt" ? 0.1 : 0.5, small_generations);
 }
 
 

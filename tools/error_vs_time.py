@@ -6,12 +6,13 @@ at fixed times with the efficiency 1/(relMSE * time), and the run statistics.
 
 Example:
   python3 tools/error_vs_time.py scenes/cornell.gltf --reference docs/results/refs/cornell.exr \\
-      --time 100 --at 10,30,100 --out docs/results
+      --time 60 --at 10,30,60 --out docs/results
 """
 import argparse
 import csv
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -23,15 +24,21 @@ def run(mlt, scene, integ, args, stem):
     cmd = [mlt, 'render', scene, '--integrator', integ, '--time', str(args.time), '--reference', args.reference,
            '--log', csv_path, '--log-every', str(args.log_every), '--stats', stats_path, '--quiet',
            '--width', str(args.width), '--height', str(args.height), '--max-depth', str(args.max_depth),
-           '-o', stem + '.png'] + args.extra
+           '-o', stem + '.exr'] + args.extra
     print(' '.join(cmd), file=sys.stderr)
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    # A viewable copy, and the final image's mean against the reference's.
+    subprocess.run(['oiiotool', stem + '.exr', '--colorconvert', 'linear', 'sRGB', '-o', stem + '.png'], check=False,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    cmp = subprocess.run([mlt, 'compare', stem + '.exr', args.reference], check=True, capture_output=True, text=True).stdout
+    m = re.search(r'\(([+-][0-9.]+)%\)', cmp)
     rows = []
     with open(csv_path) as f:
         for r in csv.DictReader(f):
             rows.append({k: float(v) for k, v in r.items()})
     with open(stats_path) as f:
         stats = json.load(f)
+    stats['mean_vs_reference_percent'] = float(m.group(1)) if m else float('nan')
     return rows, stats
 
 
@@ -52,9 +59,9 @@ def main():
     ap.add_argument('--time', type=float, default=100)
     ap.add_argument('--at', default='10,30,100', help='times (s) for the table')
     ap.add_argument('--log-every', type=float, default=1.0)
-    ap.add_argument('--width', type=int, default=128)
-    ap.add_argument('--height', type=int, default=128)
-    ap.add_argument('--max-depth', type=int, default=8)
+    ap.add_argument('--width', type=int, default=256)
+    ap.add_argument('--height', type=int, default=256)
+    ap.add_argument('--max-depth', type=int, default=64)
     ap.add_argument('--out', default=os.path.join(ROOT, 'docs', 'results'))
     ap.add_argument('--mlt', default=os.path.join(ROOT, 'build', 'mlt'))
     ap.add_argument('extra', nargs='*', help='more mlt options after --')
@@ -88,8 +95,8 @@ def main():
              f'{args.width}x{args.height}, max depth {args.max_depth}, reference `{os.path.relpath(args.reference, ROOT)}`.',
              'Efficiency is 1/(relMSE x time); higher is better.', '',
              '| integrator | ' + ' | '.join(f'relMSE @{t:g}s' for t in times) + ' | ' +
-             ' | '.join(f'efficiency @{t:g}s' for t in times) + ' | samples or mutations/s |',
-             '|---|' + '---|' * (2 * len(times) + 1)]
+             ' | '.join(f'efficiency @{t:g}s' for t in times) + ' | samples or mutations/s | mean vs reference |',
+             '|---|' + '---|' * (2 * len(times) + 2)]
     for integ, (rows, stats) in results.items():
         cells, effs = [], []
         for t in times:
@@ -97,7 +104,8 @@ def main():
             cells.append(f'{r["relmse"]:.4g}' if r else 'n/a')
             effs.append(f'{1.0 / (r["relmse"] * r["seconds"]):.4g}' if r and r['relmse'] > 0 else 'n/a')
         rate = stats['samples'] / max(stats['seconds'], 1e-9)
-        lines.append(f'| {integ} | ' + ' | '.join(cells) + ' | ' + ' | '.join(effs) + f' | {rate:.3g} |')
+        lines.append(f'| {integ} | ' + ' | '.join(cells) + ' | ' + ' | '.join(effs) +
+                     f' | {rate:.3g} | {stats["mean_vs_reference_percent"]:+.2f}% |')
     best = {}
     for t in times:
         cand = [(at_time(rows, t)['relmse'], integ) for integ, (rows, _) in results.items() if at_time(rows, t)]

@@ -104,11 +104,16 @@ typedef struct MLT_ALIGN16 {
 
 /* Mixture of mutation kinds for one generation: the same for every chain, so
  * each mutation is a valid Metropolis-Hastings kernel. Kind k > 0 is a small
- * step: every coordinate the path reads moves by a Gaussian of variance
- * var_units[k] * 2^-VAR_UNIT_BITS, wrapped onto [0,1) (mutation.h). */
+ * step: every coordinate the path reads moves by a Gaussian, wrapped onto
+ * [0,1) (mutation.h), of variance cam_var_units[k] for the camera's
+ * coordinates and var_units[k] for the others, in units of 2^-VAR_UNIT_BITS.
+ * A film step has var_units 0: it moves the image point and keeps every
+ * later number, so the path keeps its local directions (a lens perturbation
+ * in primary sample space). */
 typedef struct MLT_ALIGN16 {
     float cdf[MAX_KINDS];       /* cumulative selection probabilities */
-    uint var_units[MAX_KINDS];  /* small-step variance in units of 2^-VAR_UNIT_BITS (0 for the large step) */
+    uint var_units[MAX_KINDS];  /* path coordinates' step variance (0 for the large step) */
+    uint cam_var_units[MAX_KINDS]; /* camera coordinates' step variance */
     int num_kinds;
     int dims;                   /* primary-sample dimensions a chain can hold (2 + 7 max depth) */
     int stride;                 /* chains in the population: sample rows are dimension-major */
@@ -128,8 +133,11 @@ typedef struct MLT_ALIGN16 {
     uint accepted, rejected;
     uint run;                   /* current run of rejections */
     uint longest_run;
-    uint clock_lo, clock_hi;    /* lazy clock: accepted small-step variance (2^-VAR_UNIT_BITS units), +1 per accepted large step */
-    uint large_lo, large_hi;    /* the clock at the last accepted large step or seeding */
+    uint clock_lo, clock_hi;    /* lazy clock of the path coordinates: accepted small-step variance
+                                   (2^-VAR_UNIT_BITS units), +1 per accepted large step */
+    uint large_lo, large_hi;    /* that clock at the last accepted large step or seeding */
+    uint cam_lo, cam_hi;        /* the same two clocks for the camera coordinates */
+    uint cam_large_lo, cam_large_hi;
 } ChainState;
 
 /* The evaluated proposal of one chain. */
