@@ -114,6 +114,15 @@ MutationMixture mixture(double large, const std::vector<double>& sigmas, const s
     return m;
 }
 
+// n uniform values in [0, 1) (the rows chains start from).
+std::vector<float> uniform_values(size_t n, unsigned seed) {
+    std::vector<float> v(n);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<float> U(0, 1);
+    for (float& x : v) x = U(rng);
+    return v;
+}
+
 // Wrapped displacement b - a in [-0.5, 0.5).
 double wrapped(double a, double b) {
     double d = b - a;
@@ -185,10 +194,7 @@ TEST(Chains, PendingStepsComposeAndLargeStepsRefresh) {
     const int n = 1 << 15, dims = 2, every = 16;
     Stages s(n, dims);
     s.set_mixture(mixture(0.02, {1.0 / 512, 1.0 / 128}, {0.5, 0.5}));
-    std::vector<float> u0((size_t)n * dims);
-    std::mt19937 rng(6);
-    std::uniform_real_distribution<float> U(0, 1);
-    for (float& v : u0) v = U(rng);
+    std::vector<float> u0 = uniform_values((size_t)n * dims, 6);
     s.seed(u0, 1.0f);
     s.step(TARGET_FLAT, 1, (float)every);  // step 0 reads dims 0 and 1
     auto before = s.read<float>(s.u, u0.size());
@@ -231,10 +237,7 @@ TEST(Chains, FilmStepsMoveOnlyTheCamera) {
     m.kinds.push_back(film_step_kind(sf, "test"));
     m.weights = {0.0, 0.5, 0.5};
     s.set_mixture(m);
-    std::vector<float> u0((size_t)n * dims);
-    std::mt19937 rng(8);
-    std::uniform_real_distribution<float> U(0, 1);
-    for (float& v : u0) v = U(rng);
+    std::vector<float> u0 = uniform_values((size_t)n * dims, 8);
     s.seed(u0, 1.0f);
     // Reads dims 0 .. CAMERA_DIMS (camera and the first path coordinate) every
     // step, and the last path coordinate at steps 0 and 16.
@@ -271,10 +274,7 @@ TEST(Chains, RejectionRestoresTheStateExactly) {
     const int n = 4096, dims = 12;
     Stages s(n, dims);
     s.set_mixture(mixture(0.3, {1.0 / 256, 1.0 / 16}, {0.5, 0.5}));
-    std::vector<float> u0((size_t)n * dims);
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<float> U(0, 1);
-    for (float& v : u0) v = U(rng);
+    std::vector<float> u0 = uniform_values((size_t)n * dims, 7);
     s.seed(u0, 1.0f);
     for (int t = 0; t < 5; ++t) s.step(TARGET_FLAT, 6, 3);  // some coordinates pending, some fresh
     auto u_before = s.read<float>(s.u, u0.size());

@@ -51,31 +51,31 @@ const int K = 8;                // independent runs per integrator
 const int BLOCK = 8;            // block edge in pixels
 const double REF_SPP = 32768;   // spp of the committed references
 
-// Mean luminance of each block x block cell of an image.
-std::vector<double> cells_of(const std::vector<float>& img, int w, int h, int block) {
+// Sum over each block x block cell of an image of pixel(p), p the pixel's 3 floats.
+template <typename Pixel>
+std::vector<double> sum_cells(const std::vector<float>& img, int w, int h, int block, Pixel pixel) {
     int cw = w / block, ch = h / block;
     std::vector<double> out(cw * ch, 0.0);
     for (int y = 0; y < ch * block; ++y)
-        for (int x = 0; x < cw * block; ++x) {
-            const float* p = &img[3 * (y * w + x)];
-            out[(y / block) * cw + x / block] += (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / (block * block);
-        }
+        for (int x = 0; x < cw * block; ++x) out[(y / block) * cw + x / block] += pixel(&img[3 * (y * w + x)]);
     return out;
+}
+
+// Mean luminance of each block x block cell of an image.
+std::vector<double> cells_of(const std::vector<float>& img, int w, int h, int block) {
+    double n = (double)block * block;
+    return sum_cells(img, w, h, block, [&](const float* p) { return (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / n; });
 }
 
 // Per-cell variance of the reference's mean luminance from its per-channel
 // variance image: channels taken as fully correlated, pixels as independent.
 std::vector<double> ref_variance(const std::vector<float>& var, int w, int h, int block) {
-    int cw = w / block, ch = h / block;
-    std::vector<double> out(cw * ch, 0.0);
-    for (int y = 0; y < ch * block; ++y)
-        for (int x = 0; x < cw * block; ++x) {
-            const float* p = &var[3 * (y * w + x)];
-            double sd = 0.2126 * std::sqrt(std::max(0.0f, p[0])) + 0.7152 * std::sqrt(std::max(0.0f, p[1])) +
-                        0.0722 * std::sqrt(std::max(0.0f, p[2]));
-            out[(y / block) * cw + x / block] += sd * sd / ((double)block * block * block * block);
-        }
-    return out;
+    double n = (double)block * block;
+    return sum_cells(var, w, h, block, [&](const float* p) {
+        double sd = 0.2126 * std::sqrt(std::max(0.0f, p[0])) + 0.7152 * std::sqrt(std::max(0.0f, p[1])) +
+                    0.0722 * std::sqrt(std::max(0.0f, p[2]));
+        return sd * sd / (n * n);
+    });
 }
 
 struct Runs {
