@@ -14,6 +14,7 @@
 #include "film.h"
 #include "error_log.h"
 #include "metrics.h"
+#include "population.h"
 #include "render.h"
 #include "scene.h"
 #include "settings.h"
@@ -23,6 +24,9 @@
 #endif
 
 using namespace mlt;
+
+// The help states the population rule's figure: keep the two together.
+static_assert(kMutationsPerChain == 50000, "update --chains in kUsage");
 
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
@@ -55,8 +59,8 @@ static const char* kUsage =
     "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
     "\n"
     "Markov-chain options (pssmlt, pmc):\n"
-    "  --chains N            population size [pssmlt: expected mutations / 20000, at least compute units x\n"
-    "                        work-group x 8 (CPU) or 16 (GPU); pmc: that least number]\n"
+    "  --chains N            population size [pssmlt: expected mutations / 50000, at least compute units x\n"
+    "                        work-group x 8 (CPU) or 16 (GPU), at most 1/4 of device memory; pmc: that least number]\n"
     "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [100 per chain, whole pixel passes]\n"
     "  --large-step P        large-step probability (pssmlt) or weight (pmc) [pssmlt 0.3 (Kelemen 2002), pmc 0.1]\n"
     "  --small-steps LIST    Gaussian small steps: standard deviations on [0,1), each a number or 1/N, or none\n"
