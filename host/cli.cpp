@@ -1,5 +1,6 @@
 // cli.cpp: the mlt executable. Parses the command line into settings (the only
 // place that does), then calls the library.
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -51,6 +52,11 @@ static const char* kUsage =
     "  --width W --height H  image size [512 wide, camera aspect]\n"
     "  --camera NAME         glTF camera (or its node) to use [first one]\n"
     "  --filter NAME         pixel filter: box or gaussian (radius 1.5 px) [box]\n"
+    "  --env FILE            environment light: an equirectangular map (.exr, .hdr; +Y up, the map's centre\n"
+    "                        toward -Z), importance sampled [a scene with no lights: uniform white, radiance 1]\n"
+    "  --env-color R,G,B     uniform environment of this radiance (or a tint of --env's map)\n"
+    "  --env-rotate DEG      turn the environment about +Y [0]\n"
+    "  --env-intensity S     scale the environment [1]\n"
     "  --features generic    build the program with every feature instead of the scene's\n"
     "  --stats FILE          write statistics as JSON\n"
     "  --quiet               no progress bar\n"
@@ -172,6 +178,22 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
         else if (a == "--parts") st.reference_parts = (int)parse_number(a, next(), 1, 4096);
         else if (a == "--variance") st.variance_out = next();
+        else if (a == "--env") st.env.file = next();
+        else if (a == "--env-color") {
+            std::string v = next();
+            std::vector<double> c;
+            size_t pos = 0;
+            while (pos <= v.size()) {
+                size_t e = v.find(',', pos);
+                if (e == std::string::npos) e = v.size();
+                c.push_back(parse_number(a, v.substr(pos, e - pos).c_str(), 0, 1e30));
+                pos = e + 1;
+            }
+            if (c.size() != 1 && c.size() != 3) usage_error(a + " '" + v + "': expected R,G,B or one number");
+            for (int k = 0; k < 3; ++k) st.env.color[k] = (float)c[c.size() == 1 ? 0 : k];
+            st.env.has_color = true;
+        } else if (a == "--env-rotate") st.env.rotate_deg = parse_number(a, next(), -1e6, 1e6);
+        else if (a == "--env-intensity") st.env.intensity = (float)parse_number(a, next(), 0, 1e30);
         else if (a == "--quiet") st.progress = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
@@ -203,9 +225,8 @@ static Prepared prepare(const RenderSettings& st) {
     lo.width = st.width;
     lo.height = st.height;
     Prepared p{load_gltf(st.scene, lo), {}, {}, {}};
+    light_scene(p.scene, st.env);
     for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
-    if (p.scene.lights.empty())
-        throw InputError(st.scene + ": the scene has no lights (no emissive material, no KHR_lights_punctual): nothing to render");
     p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
     for (int i : parse_device_list(st.devices, (int)infos.size())) {
@@ -294,9 +315,16 @@ static int cmd_render(const RenderSettings& st) {
     if (log)
         std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance): %s  [logging took %.3f s]\n",
                     log->last_line().c_str(), log->seconds_spent());
-    bool have_image = rs.samples > 0;
+    bool have_image = rs.samples > 0 || rs.uniform_samples > 0;
     if (have_image) {
-        write_image(st.output, film.width, film.height, film.image());
+        std::vector<float> img = film.image();
+        // One behaviour for every integrator where no light reaches the view:
+        // the black image, exit 0, and a warning.
+        bool black = std::all_of(img.begin(), img.end(), [](float v) { return v == 0.0f; });
+        if (rs.warning.empty() && black && rs.error.empty())
+            rs.warning = rs.integrator + ": no path carried light to the camera: the image is black (no light reaches the view)";
+        if (!rs.warning.empty()) std::fprintf(stderr, "warning: %s\n", rs.warning.c_str());
+        write_image(st.output, film.width, film.height, img);
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
     std::printf("%s\n%s", rs.summary().c_str(), rs.extra_text.c_str());

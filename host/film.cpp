@@ -2,6 +2,9 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -70,6 +73,13 @@ void check_image_format(const std::string& path) {
     std::string ext = lower_ext(path);
     if (!is_hdr_ext(ext) && !is_ldr_ext(ext))
         throw InputError(path + ": unknown image format '." + ext + "' (use .exr, .png, .jpg, .hdr, .pfm)");
+    // The writer and the folder are checked too, so a render is never lost at the end.
+    if (!OIIO::ImageOutput::create(path)) throw InputError(path + ": this OpenImageIO build has no writer for '." + ext + "'");
+    auto slash = path.rfind('/');
+    std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+    struct stat st {};
+    if (stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) throw InputError(path + ": folder '" + dir + "' does not exist");
+    if (access(dir.c_str(), W_OK) != 0) throw InputError(path + ": folder '" + dir + "' is not writable");
 }
 
 void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb) {

@@ -1,4 +1,6 @@
 // gltf_load.cpp: glTF 2.0 geometry, node hierarchy and camera (tinygltf).
+#include <sys/stat.h>
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -279,6 +281,8 @@ struct Loader {
 }  // namespace
 
 Scene load_gltf(const std::string& path, const LoadOptions& opt) {
+    struct stat st {};
+    if (stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) throw InputError(path + ": is a folder, not a glTF file");
     std::ifstream f(path, std::ios::binary);
     if (!f) throw InputError(path + ": cannot open file");
     std::string data((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
@@ -341,22 +345,33 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
     s.has_camera = L.camera_found;
     set_camera_resolution(s.camera, w, h);
     finalize_lights(s);
-    if (s.lights.empty()) s.warnings.push_back(path + ": the scene has no lights (no emissive material, no KHR_lights_punctual); the image will be black");
     return s;
 }
 
 Camera default_camera(const Aabb& b, float aspect) {
+    // An elevated three-quarter view, as a person framing a model would: from
+    // 35 degrees right of +Z and 25 degrees above the horizon (glTF's +Y up),
+    // at the distance where the bounding sphere fits the narrower of the two
+    // fields of view (vertical 0.8 rad), with a 5% margin.
     Camera c{};
-    float ctr[3], r = 0;
-    for (int k = 0; k < 3; ++k) { ctr[k] = 0.5f * (b.lo[k] + b.hi[k]); r += (b.hi[k] - b.lo[k]) * (b.hi[k] - b.lo[k]); }
-    r = 0.5f * std::sqrt(r);
-    float fov = 0.8f;
-    float dist = r / std::sin(0.5f * fov) * 1.05f;
-    c.position = make_float4(ctr[0], ctr[1], ctr[2] + dist, 0);
-    c.forward = make_float4(0, 0, -1, 0);
-    c.right = make_float4(1, 0, 0, 0);
-    c.up = make_float4(0, 1, 0, 0);
-    c.tan_half_fov_y = std::tan(0.5f * fov);
+    double ctr[3], r = 0;
+    for (int k = 0; k < 3; ++k) { ctr[k] = 0.5 * (b.lo[k] + b.hi[k]); r += (b.hi[k] - b.lo[k]) * (b.hi[k] - b.lo[k]); }
+    r = std::max(0.5 * std::sqrt(r), 1e-6 * (1.0 + std::fabs(ctr[0]) + std::fabs(ctr[1]) + std::fabs(ctr[2])));
+    const double fov = 0.8, az = 35.0 * M_PI / 180, el = 25.0 * M_PI / 180;
+    double th = std::tan(0.5 * fov);
+    double half = std::min(0.5 * fov, std::atan(th * (aspect > 0 ? aspect : 1.0)));
+    double dist = r / std::sin(half) * 1.05;
+    double dir[3] = {std::cos(el) * std::sin(az), std::sin(el), std::cos(el) * std::cos(az)};  // centre to camera
+    double f[3] = {-dir[0], -dir[1], -dir[2]};
+    double rt[3] = {-f[2], 0, f[0]};  // forward x (0, 1, 0)
+    double lr = std::sqrt(rt[0] * rt[0] + rt[2] * rt[2]);
+    for (double& x : rt) x /= lr;
+    double up[3] = {rt[1] * f[2] - rt[2] * f[1], rt[2] * f[0] - rt[0] * f[2], rt[0] * f[1] - rt[1] * f[0]};
+    c.position = make_float4((float)(ctr[0] + dist * dir[0]), (float)(ctr[1] + dist * dir[1]), (float)(ctr[2] + dist * dir[2]), 0);
+    c.forward = make_float4((float)f[0], (float)f[1], (float)f[2], 0);
+    c.right = make_float4((float)rt[0], (float)rt[1], (float)rt[2], 0);
+    c.up = make_float4((float)up[0], (float)up[1], (float)up[2], 0);
+    c.tan_half_fov_y = (float)th;
     c.aspect = aspect;
     return c;
 }

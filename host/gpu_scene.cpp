@@ -36,10 +36,11 @@ GpuScene::GpuScene(Device& dev, const Scene& s, const FlatBvh& bvh, const SceneI
     // A scene without textures allocates none (the kernel never reads them).
     textures = upload(dev, s.textures, "textures", bytes);
     texels = upload(dev, s.texels, "texels", bytes);
+    env = upload(dev, s.env, "environment map", bytes);
 }
 
 cl_uint GpuScene::bind(cl_kernel k, cl_uint i) const {
-    for (const Buffer* b : {&info, &nodes, &tris, &shade, &materials, &lights, &light_cdf, &textures, &texels})
+    for (const Buffer* b : {&info, &nodes, &tris, &shade, &materials, &lights, &light_cdf, &textures, &texels, &env})
         set_arg(k, i++, *b);
     return i;
 }

@@ -12,10 +12,10 @@ namespace mlt {
 SceneInfo make_scene_info(const Scene& s, const FlatBvh& bvh, int max_depth, int rr_depth, const FilterSpec& f);
 
 struct GpuScene {
-    Buffer info, nodes, tris, shade, materials, lights, light_cdf, textures, texels;
+    Buffer info, nodes, tris, shade, materials, lights, light_cdf, textures, texels, env;
     size_t bytes = 0;
     GpuScene(Device& dev, const Scene& s, const FlatBvh& bvh, const SceneInfo& si);
-    // Sets the nine SCENE_PARAMS arguments starting at index `first`; returns the next index.
+    // Sets the ten SCENE_PARAMS arguments starting at index `first`; returns the next index.
     cl_uint bind(cl_kernel k, cl_uint first = 0) const;
 };
 

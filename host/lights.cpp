@@ -1,5 +1,6 @@
 // lights.cpp: KHR_lights_punctual, area lights from emissive triangles, and the
-// power-proportional pick distribution used by next-event estimation.
+// power-proportional pick distribution used by next-event estimation (the
+// environment light is made in environment.cpp and kept last).
 #include <cmath>
 
 #include "error.h"
@@ -84,6 +85,7 @@ void finalize_lights(Scene& s) {
         double p = lum(l.radiance);
         if (l.type == LIGHT_POINT) p *= 4.0 * M_PI;
         else if (l.type == LIGHT_SPOT) p *= 2.0 * M_PI * (1.0 - 0.5 * (l.cos_inner + l.cos_outer));
+        else if (l.type == LIGHT_ENV) p *= M_PI * r * r * l.p1.x;  // pbrt-v3's InfiniteAreaLight::Power: pi r^2 x mean radiance
         else p *= M_PI * r * r;
         s.lights.push_back(l);
         power.push_back(p);
@@ -120,7 +122,8 @@ Features Scene::features() const {
     }
     for (const auto& l : lights) {
         f.area_lights |= l.type == LIGHT_AREA;
-        f.punctual_lights |= l.type != LIGHT_AREA;
+        f.punctual_lights |= l.type != LIGHT_AREA && l.type != LIGHT_ENV;
+        f.env_light |= l.type == LIGHT_ENV;
     }
     return f;
 }
@@ -131,9 +134,10 @@ std::string Features::defines() const {
     if (transmission) d += " -DHAS_TRANSMISSION";
     if (area_lights) d += " -DHAS_AREA_LIGHTS";
     if (punctual_lights) d += " -DHAS_PUNCTUAL_LIGHTS";
+    if (env_light) d += " -DHAS_ENV_LIGHT";
     return d;
 }
 
-Features Features::all() { return Features{true, true, true, true}; }
+Features Features::all() { return Features{true, true, true, true, true}; }
 
 }  // namespace mlt

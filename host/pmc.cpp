@@ -162,12 +162,14 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         f.scale = weight_sum > 0 ? 1.0 / weight_sum : 0.0;
         return f.image();
     });
+    std::string dark;
     if (err.empty() && generations > 0 && !any_energy)
-        err = "pmc: no seed path carried light to the camera in any generation (no light reaches the view)";
+        dark = "pmc: no seed path carried light to the camera in any generation: the image is black (no light reaches the view)";
 
     film.sum = sh.film;
     film.scale = weight_sum > 0 ? 1.0 / weight_sum : 0.0;
     RenderStats rs = sh.stats("pmc", err);
+    rs.warning = dark;
     rs.uniform_samples = seeds_total;
     std::ostringstream o;
     o << "  \"generations\": " << generations << ",\n  \"chains_started\": " << sh.chains_total

@@ -85,9 +85,10 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             boot_sum += sum;
             boot_n += f.size();
         }
-        if (!(sum > 0))
-            throw InputError("pssmlt bootstrap: none of " + std::to_string(f.size()) +
-                             " paths carries light to the camera (no light reaches the view, or try more --bootstrap samples)");
+        // No light found: nothing to start chains from. This device adds its
+        // bootstrap to b and stops; if every device does, b = 0 and the image
+        // is black, as the path tracer's would be (a warning, not an error).
+        if (!(sum > 0)) return;
         sh.set_population(cp, n);
         cp.seed(resample_systematic(f, n, rng), 0);
         cp.set_mixture(mix);
@@ -142,6 +143,10 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     image_of(film);
 
     RenderStats rs = sh.stats("pssmlt", err);
+    if (err.empty() && !(b > 0))
+        rs.warning = "pssmlt: none of " + std::to_string((long long)boot_n) +
+                     " bootstrap paths carried light to the camera: the image is black (no light reaches the view, or "
+                     "try more --bootstrap samples)";
     rs.uniform_samples = boot_n + (sh.kinds.empty() ? 0.0 : sh.kinds[KIND_LARGE].proposed);
     std::ostringstream o;
     o << "  \"b\": " << b << ",\n  \"b_bootstrap\": " << boot_sum / std::max(1.0, boot_n)

@@ -28,6 +28,7 @@ struct RenderStats {
     double uniform_samples = 0;
     bool interrupted = false;
     std::string error;                // set if a device failed mid-render
+    std::string warning;              // a finished render a person should know about (no light reached the view)
     std::string extra_json;           // integrator-specific statistics (JSON object members)
     std::string extra_text;           // the same for people (printed after the summary)
     std::string summary() const;

@@ -24,6 +24,7 @@ struct Features {
     bool transmission = false;
     bool area_lights = false;
     bool punctual_lights = false;
+    bool env_light = false;
     std::string defines() const;       // e.g. "-DHAS_AREA_LIGHTS -DHAS_TEXTURES"
     static Features all();             // the generic program (bench --features generic)
 };
@@ -35,8 +36,9 @@ struct Scene {
     std::vector<std::string> material_names;
     std::vector<Texture> textures;
     std::vector<uint32_t> texels;
-    std::vector<Light> lights;         // area lights from emissive triangles, then punctual
+    std::vector<Light> lights;         // area lights from emissive triangles, then punctual, then the environment
     std::vector<float> light_cdf;
+    std::vector<float> env;            // environment map and distribution (environment.h); empty: none or uniform
     Camera camera{};
     bool has_camera = false;           // false: the default framing camera was used
     Aabb bounds;
@@ -64,7 +66,8 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
 // lights[], with pick probabilities by power; fills shade[].emitter.
 void finalize_lights(Scene& s);
 
-// A camera framing the bounds from +z, for scenes without one.
+// A camera framing the bounds from an elevated three-quarter view (above, in
+// front and to the right, looking at the centre), for scenes without one.
 Camera default_camera(const Aabb& b, float aspect);
 void set_camera_resolution(Camera& c, int width, int height);
 

@@ -3,6 +3,8 @@
 #include <cstdint>
 #include <string>
 
+#include "environment.h"
+
 namespace mlt {
 
 struct RenderSettings {
@@ -26,6 +28,7 @@ struct RenderSettings {
     std::string log_csv;               // error-log CSV file
     int reference_parts = 2;           // mlt reference: independent parts
     std::string variance_out;          // mlt reference: per-pixel variance image
+    EnvSpec env;                       // --env, --env-color, --env-rotate, --env-intensity
 
     // Markov chains (pssmlt, pmc). Measured defaults (docs/pmc.md, "Defaults"):
     // PSSMLT keeps Kelemen et al. 2002's large-step probability 0.3; both add

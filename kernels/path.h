@@ -25,7 +25,18 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
     for (int depth = 0;; ++depth) {
         Hit hit;
         ++*rays;
-        if (!scene_intersect(s, o, d, INFINITY, &hit)) break;
+        if (!scene_intersect(s, o, d, INFINITY, &hit)) {
+#ifdef HAS_ENV_LIGHT
+            /* The ray leaves the scene: the environment, weighted against NEE's
+             * pick of the same direction unless the ray came from a delta lobe. */
+            const __global Light* env = scene_env(s);
+            if (env) {
+                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d));
+                L += beta * env_radiance(env, s->env, d) * w;
+            }
+#endif
+            break;
+        }
         Surface sf = surface_at(s, &hit, o, d);
         int base = CAMERA_DIMS + depth * PATH_DIMS;
         float3 wo_w = -d;
@@ -66,7 +77,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
                 float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng, info->scene_center.w);
                 float tmax = ls.dist;
                 float3 dir = ls.wi;
-                if (!ls.is_delta) {
+                if (!ls.is_delta && !ls.at_infinity) {  /* an area light: offset its end too */
                     /* Both ends offset off their surfaces; the light point toward its emitting side. */
                     float3 v = offset_ray_origin(ls.lp, ls.ln, info->scene_center.w) - po;
                     tmax = length(v);

@@ -6,6 +6,7 @@
 #include "shared/sampling.h"
 #include "shared/bsdf.h"
 #include "shared/camera.h"
+#include "shared/env.h"
 #include "bvh.h"
 
 #define SCENE_PARAMS                                                                     \
@@ -13,8 +14,8 @@
         const __global TriGeom *tris, const __global TriShade *shade,                    \
         const __global Material *materials, const __global Light *lights,                \
         const __global float *light_cdf, const __global Texture *textures,               \
-        const __global uint *texels
-#define SCENE_ARGS info, nodes, tris, shade, materials, lights, light_cdf, textures, texels
+        const __global uint *texels, const __global float *env
+#define SCENE_ARGS info, nodes, tris, shade, materials, lights, light_cdf, textures, texels, env
 
 typedef struct {
     const __global SceneInfo* info;
@@ -26,12 +27,14 @@ typedef struct {
     const __global float* light_cdf;
     const __global Texture* textures;
     const __global uint* texels;
+    const __global float* env;      /* environment map and its distribution (env.h) */
 } Scene;
 
 static inline Scene make_scene(SCENE_PARAMS) {
     Scene s;
     s.info = info; s.nodes = nodes; s.tris = tris; s.shade = shade; s.materials = materials;
     s.lights = lights; s.light_cdf = light_cdf; s.textures = textures; s.texels = texels;
+    s.env = env;
     return s;
 }
 
@@ -160,6 +163,7 @@ typedef struct {
     float pdf;        /* solid-angle pdf including the pick probability; 0 for delta lights means "delta" */
     int is_delta;
     float3 lp, ln;    /* sampled light point and normal (area lights) */
+    int at_infinity;  /* directional and environment lights: the shadow ray has no end point */
 } LightSample;
 
 /* Pick a light by power from the CDF (binary search). */
@@ -178,7 +182,19 @@ static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1,
     if (s->info->num_lights == 0) return 0;
     int li = pick_light(s, u_pick);
     const __global Light* l = s->lights + li;
-    ls->is_delta = l->type != LIGHT_AREA;
+    ls->is_delta = l->type != LIGHT_AREA && l->type != LIGHT_ENV;
+    ls->at_infinity = 0;
+#ifdef HAS_ENV_LIGHT
+    if (l->type == LIGHT_ENV) {
+        float pdf = env_sample(l, s->env, u1, u2, &ls->wi);
+        ls->pdf = l->pmf * pdf;
+        ls->dist = INFINITY;
+        ls->at_infinity = 1;
+        if (!(ls->pdf > 0.0f) || !isfinite(ls->pdf)) return 0;
+        ls->L = env_radiance(l, s->env, ls->wi);
+        return ls->L.x > 0.0f || ls->L.y > 0.0f || ls->L.z > 0.0f;
+    }
+#endif
     if (l->type == LIGHT_AREA) {
         float2 b = sample_triangle(u1, u2);
         float3 q = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
@@ -201,6 +217,7 @@ static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1,
     if (l->type == LIGHT_DIRECTIONAL) {
         ls->wi = -l->p0.xyz;
         ls->dist = INFINITY;
+        ls->at_infinity = 1;
         ls->L = l->radiance.xyz;
         ls->pdf = l->pmf;
         return 1;
@@ -226,6 +243,14 @@ static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1,
     return 0;
 #endif
 }
+
+#ifdef HAS_ENV_LIGHT
+/* The environment light, if the scene has one (always the last light). */
+static inline const __global Light* scene_env(const Scene* s) {
+    int n = s->info->num_lights;
+    return n > 0 && s->lights[n - 1].type == LIGHT_ENV ? s->lights + n - 1 : 0;
+}
+#endif
 
 /* Solid-angle pdf that sample_light would pick point q on emitter `emitter`, seen from p. */
 static inline float light_pdf_area(const Scene* s, int emitter, float3 p, float3 q) {

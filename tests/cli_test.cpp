@@ -270,3 +270,24 @@ TEST(Cli, UnknownOutputExtensionIsOneLineError) {
     EXPECT_EQ(errors, 1) << r.err;
     EXPECT_FALSE(exists(xyz));
 }
+
+// A bad output is found before the scene is loaded (the summary line, printed
+// after loading, is absent), so no render is lost at the end.
+TEST(Cli, BadOutputFailsBeforeLoading) {
+    mlt_test::ensure_tmp_dir();
+    std::ofstream(mlt_test::tmp_path("cli_plain_file")) << "x";
+    for (const std::string& out : {mlt_test::tmp_path("no/such/dir/x.png"), mlt_test::tmp_path("cli_plain_file/x.exr")}) {
+        Result r = run_mlt("badout", "render " + cornell() + " --width 8 --height 8 --spp 1 -o " + quote(out) + " --quiet");
+        EXPECT_EQ(r.rc, 1) << r.err;
+        expect_one_line_error(r, {out, "folder"});
+        EXPECT_EQ(r.err.find("triangles"), std::string::npos) << "failed only after loading:\n" << r.err;
+    }
+}
+
+TEST(Cli, FolderAsSceneIsOneLineError) {
+    mlt_test::ensure_tmp_dir();
+    std::string dir = mlt_test::tmp_path("");
+    Result r = run_mlt("folder", "render " + quote(dir) + " -o " + quote(fresh_output("cli_folder.png")) + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    expect_one_line_error(r, {dir, "folder"});
+}

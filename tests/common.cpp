@@ -22,11 +22,12 @@ mlt::Device& device() {
     return *dev;
 }
 
-LoadedScene load(const std::string& path, int width, int height) {
+LoadedScene load(const std::string& path, int width, int height, const mlt::EnvSpec& env) {
     mlt::LoadOptions lo;
     lo.width = width;
     lo.height = height;
     LoadedScene ls{mlt::load_gltf(path, lo), {}};
+    mlt::light_scene(ls.scene, env);
     ls.bvh = mlt::build_bvh(ls.scene);
     return ls;
 }
@@ -68,7 +69,7 @@ std::string furnace_scene(double albedo, double emission, double scale, double o
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
                    double max_rel_sd, const mlt::RenderSettings& base) {
     SCOPED_TRACE(integrator + " " + path);
-    auto ls = load(path, 24, 24);
+    auto ls = load(path, 24, 24, base.env);
     mlt::RenderSettings st = base;
     st.integrator = integrator;
     st.spp = spp;

@@ -10,6 +10,7 @@
 
 #include "bvh.h"
 #include "device.h"
+#include "environment.h"
 #include "film.h"
 #include "render.h"
 #include "scene.h"
@@ -23,12 +24,13 @@ void ensure_tmp_dir();
 // The first OpenCL device (PoCL in CI), created once per process.
 mlt::Device& device();
 
-// Loads a scene and builds its BVH at a given resolution.
+// Loads a scene, lights it as the CLI does (light_scene: `env`, or uniform
+// white when it has no lights) and builds its BVH at a given resolution.
 struct LoadedScene {
     mlt::Scene scene;
     mlt::FlatBvh bvh;
 };
-LoadedScene load(const std::string& path, int width, int height);
+LoadedScene load(const std::string& path, int width, int height, const mlt::EnvSpec& env = mlt::EnvSpec());
 
 // Renders with the given settings on device() and returns the linear image.
 std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, mlt::RenderStats* stats = nullptr);

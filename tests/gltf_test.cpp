@@ -625,10 +625,25 @@ TEST(GltfCamera, NoCameraUsesDefaultAndWarns) {
     EXPECT_FALSE(s.has_camera);
     EXPECT_TRUE(has_warning(s, "no perspective camera")) << all_warnings(s);
     EXPECT_EQ(s.warnings.size(), 1u) << all_warnings(s);
-    expect_vec(s.camera.forward, 0, 0, -1, "default camera looks down -z");
-    EXPECT_NEAR(s.camera.position.x, 0, kTol);
-    EXPECT_NEAR(s.camera.position.y, 0, kTol);
+    // Elevated three-quarter view: above, in front (+z) and to the right (+x)
+    // of the centre, looking at it, with every corner of the bounds in view.
+    EXPECT_GT(s.camera.position.x, 0.5f);
+    EXPECT_GT(s.camera.position.y, 0.5f);
     EXPECT_GT(s.camera.position.z, 1.0f);
+    const Camera& c = s.camera;
+    float to_centre[3] = {-c.position.x, -c.position.y, -c.position.z};
+    float lc = std::sqrt(to_centre[0] * to_centre[0] + to_centre[1] * to_centre[1] + to_centre[2] * to_centre[2]);
+    expect_vec(c.forward, to_centre[0] / lc, to_centre[1] / lc, to_centre[2] / lc, "looks at the centre");
+    EXPECT_NEAR(c.right.y, 0, kTol) << "level horizon";
+    for (float x : {-1.0f, 1.0f})
+        for (float y : {-1.0f, 1.0f}) {
+            float v[3] = {x - c.position.x, y - c.position.y, -c.position.z};
+            float z = v[0] * c.forward.x + v[1] * c.forward.y + v[2] * c.forward.z;
+            float sx = (v[0] * c.right.x + v[1] * c.right.y + v[2] * c.right.z) / z;
+            float sy = (v[0] * c.up.x + v[1] * c.up.y + v[2] * c.up.z) / z;
+            EXPECT_LT(std::fabs(sx), c.tan_half_fov_y * 2.0f) << "corner " << x << "," << y << " in view (aspect 2)";
+            EXPECT_LT(std::fabs(sy), c.tan_half_fov_y) << "corner " << x << "," << y << " in view";
+        }
     EXPECT_EQ(s.camera.width, 64);
     EXPECT_EQ(s.camera.height, 32);
     EXPECT_NEAR(s.camera.aspect, 2.0, kTol);

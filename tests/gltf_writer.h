@@ -29,6 +29,11 @@ public:
         materials_.push_back(m.str());
         return (int)materials_.size() - 1;
     }
+    // A material written as given (extensions the helper above does not spell).
+    int add_material_json(const std::string& json) {
+        materials_.push_back(json);
+        return (int)materials_.size() - 1;
+    }
     void add_triangle(V3 a, V3 b, V3 c, V3 n, int material, bool with_nan_uv = false) {
         Prim& p = prims_[material];
         uint32_t base = (uint32_t)p.pos.size() / 3;

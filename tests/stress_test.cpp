@@ -58,35 +58,28 @@ TEST(Stress, LongPathsFurnace) {
 
 
 // A light exists but no path reaches the camera (closed cube, light outside):
-// the chain integrators say so in one line; nothing crashes or writes NaN.
-TEST(Stress, NoLightCarryingPathIsAClearError) {
+// every integrator writes the black image, exits 0 and says why in one
+// warning; nothing crashes or writes NaN.
+TEST(Stress, NoLightCarryingPathIsABlackImageAndAWarning) {
     mlt_test::ensure_tmp_dir();
     std::string scene = mlt_test::tmp_path("dark.gltf");
     std::string gen = "python3 " + std::string(MLT_SOURCE_DIR) +
                       "/tools/make_scenes.py --furnace-emission 0 --furnace-light-outside --out " + scene + " > /dev/null";
     ASSERT_EQ(std::system(gen.c_str()), 0);
-    for (const char* integ : {"pssmlt", "pmc"}) {
+    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
         int rc = 0;
+        std::string img = mlt_test::tmp_path(std::string("dark_") + integ + ".exr");
+        std::remove(img.c_str());
         std::string out = mlt_test::run_mlt("render " + scene + " --width 16 --height 16 --spp 64 --quiet --integrator " + integ +
-                                      " -o " + mlt_test::tmp_path("dark.png"),
-                                  &rc);
-        EXPECT_NE(rc, 0) << integ << ": " << out;
-        EXPECT_NE(out.find("carr"), std::string::npos) << integ << ": the message names the missing light paths\n" << out;
-        EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
+                                      " -o " + img, &rc);
+        EXPECT_EQ(rc, 0) << integ << ": " << out;
+        EXPECT_NE(out.find("no light reaches the view"), std::string::npos) << integ << ": the warning says why\n" << out;
+        EXPECT_EQ(mlt_test::error_lines(out), 0) << out;
+        int w = 0, h = 0;
+        std::vector<float> px = mlt::read_image(img, &w, &h);
+        ASSERT_EQ(px.size(), 16u * 16u * 3u) << integ;
+        for (float v : px) ASSERT_EQ(v, 0.0f) << integ;
     }
-    // The path tracer renders the (black) image: that is its correct answer.
-    int rc = 0;
-    std::string out = mlt_test::run_mlt("render " + scene + " --width 16 --height 16 --spp 4 --quiet -o " + mlt_test::tmp_path("dark.exr"), &rc);
-    EXPECT_EQ(rc, 0) << out;
-}
-
-TEST(Stress, SceneWithoutLightsIsAClearError) {
-    std::string scene = mlt_test::furnace_scene(0.5, 0.0);
-    int rc = 0;
-    std::string out = mlt_test::run_mlt("render " + scene + " --width 16 --height 16 --spp 4 --quiet -o " + mlt_test::tmp_path("nl.png"), &rc);
-    EXPECT_NE(rc, 0);
-    EXPECT_NE(out.find("no lights"), std::string::npos) << out;
-    EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
 }
 
 // Asking for more chains than the device can hold: a one-line error naming the buffer.

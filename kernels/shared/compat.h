@@ -12,6 +12,7 @@
 #define make_float2(a, b) ((float2)((a), (b)))
 #define make_float3(a, b, c) ((float3)((a), (b), (c)))
 #define make_float4(a, b, c, d) ((float4)((a), (b), (c), (d)))
+#define MLT_GLOBAL __global
 #define MLT_BEGIN
 #define MLT_END
 
@@ -24,6 +25,7 @@
 
 #define MLT_FN inline
 #define MLT_ALIGN16 alignas(16)
+#define MLT_GLOBAL
 #define MLT_BEGIN namespace mlt_cl {
 #define MLT_END }
 

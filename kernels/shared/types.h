@@ -51,17 +51,21 @@ typedef struct MLT_ALIGN16 {
 #define LIGHT_POINT 1
 #define LIGHT_SPOT 2
 #define LIGHT_DIRECTIONAL 3
+#define LIGHT_ENV 4             /* environment at infinity (env.h); at most one, always last */
 
 typedef struct MLT_ALIGN16 {
-    float4 p0, p1, p2;          /* area: triangle; point/spot: p0 = position; directional: p0 = direction of travel */
-    float4 radiance;            /* area: radiance; point/spot: intensity (W/sr); directional: irradiance */
+    float4 p0, p1, p2;          /* area: triangle; point/spot: p0 = position; directional: p0 = direction of travel;
+                                   env: p0 = (cos, sin) of its rotation about +Y */
+    float4 radiance;            /* area: radiance; point/spot: intensity (W/sr); directional: irradiance;
+                                   env: scale of the map (or the uniform radiance) */
     float4 axis;                /* spot: direction of travel; area: unit normal of the emitting side */
     int type;
     float area;                 /* area light: triangle area */
     float pmf;                  /* probability of picking this light */
     float cos_outer;            /* spot cone, glTF KHR_lights_punctual */
     float cos_inner;
-    int pad0, pad1, pad2;
+    int env_width, env_height;  /* env: map size in texels; 0 x 0 for a uniform colour */
+    int pad0;
 } Light;
 
 typedef struct MLT_ALIGN16 {
