@@ -61,51 +61,83 @@ double value_number(const tinygltf::Value& v, const char* key, double fallback) 
 
 namespace {
 
-// Reads accessor `index` as `ncomp` doubles per element, checking every range.
-std::vector<double> read_accessor(const tinygltf::Model& m, int index, int ncomp, const std::string& where) {
-    if (index < 0 || index >= (int)m.accessors.size())
-        throw InputError(where + ": accessor " + std::to_string(index) + " does not exist");
-    const auto& a = m.accessors[index];
-    std::string aw = where + ", accessor " + std::to_string(index);
-    if (a.sparse.isSparse) throw InputError(aw + ": sparse accessors are not supported");
-    int comps = tinygltf::GetNumComponentsInType(a.type);
-    if (comps != ncomp) throw InputError(aw + ": expected " + std::to_string(ncomp) + " components, got " + std::to_string(comps));
-    int csize = tinygltf::GetComponentSizeInBytes(a.componentType);
-    if (csize <= 0) throw InputError(aw + ": bad component type " + std::to_string(a.componentType));
-    if (a.bufferView < 0) return std::vector<double>(a.count * ncomp, 0.0);  // all zeros per spec
-    if (a.bufferView >= (int)m.bufferViews.size()) throw InputError(aw + ": bufferView " + std::to_string(a.bufferView) + " does not exist");
-    const auto& bv = m.bufferViews[a.bufferView];
+// Reads `count` elements of `ncomp` components of type `ctype` from buffer
+// view `view` (offset `offset` into it, the view's stride or tightly packed),
+// as doubles, checking every range. `aw` names the accessor in messages.
+std::vector<double> read_view(const tinygltf::Model& m, int view, size_t offset, size_t count, int ncomp, int ctype,
+                              bool normalized, bool strided, const std::string& aw) {
+    int csize = tinygltf::GetComponentSizeInBytes(ctype);
+    if (csize <= 0) throw InputError(aw + ": bad component type " + std::to_string(ctype));
+    if (view < 0 || view >= (int)m.bufferViews.size()) throw InputError(aw + ": bufferView " + std::to_string(view) + " does not exist");
+    const auto& bv = m.bufferViews[view];
     if (bv.buffer < 0 || bv.buffer >= (int)m.buffers.size()) throw InputError(aw + ": buffer " + std::to_string(bv.buffer) + " does not exist");
     const auto& buf = m.buffers[bv.buffer].data;
     size_t elem = (size_t)csize * ncomp;
-    size_t stride = bv.byteStride ? bv.byteStride : elem;
-    size_t start = bv.byteOffset + a.byteOffset;
-    if (a.count > 0) {
+    size_t stride = strided && bv.byteStride ? bv.byteStride : elem;
+    size_t start = bv.byteOffset + offset;
+    if (count > 0) {
         // Saturating, so a huge count cannot wrap around; checked before allocating.
         auto add = [](size_t x, size_t y) { return x > SIZE_MAX - y ? SIZE_MAX : x + y; };
         auto mul = [](size_t x, size_t y) { return y && x > SIZE_MAX / y ? SIZE_MAX : x * y; };
-        size_t in_view = add(add(a.byteOffset, mul(stride, a.count - 1)), elem);
+        size_t in_view = add(add(offset, mul(stride, count - 1)), elem);
         size_t end = add(bv.byteOffset, in_view);
         if (in_view > bv.byteLength || end > buf.size())
             throw InputError(aw + ": reads bytes up to " + std::to_string(end) + " but its buffer view/buffer holds " +
                              std::to_string(std::min(bv.byteOffset + bv.byteLength, buf.size())));
     }
-    std::vector<double> out(a.count * ncomp, 0.0);
-    for (size_t i = 0; i < a.count; ++i) {
+    std::vector<double> out(count * ncomp, 0.0);
+    for (size_t i = 0; i < count; ++i) {
         const unsigned char* p = buf.data() + start + i * stride;
         for (int c = 0; c < ncomp; ++c) {
             const unsigned char* q = p + c * csize;
             double v = 0;
-            switch (a.componentType) {
+            switch (ctype) {
                 case TINYGLTF_COMPONENT_TYPE_FLOAT: { float f; std::memcpy(&f, q, 4); v = f; break; }
                 case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t u; std::memcpy(&u, q, 4); v = u; break; }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t u; std::memcpy(&u, q, 2); v = a.normalized ? u / 65535.0 : u; break; }
-                case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t u; std::memcpy(&u, q, 2); v = a.normalized ? std::max(u / 32767.0, -1.0) : u; break; }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = a.normalized ? *q / 255.0 : *q; break; }
-                case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t u = (int8_t)*q; v = a.normalized ? std::max(u / 127.0, -1.0) : u; break; }
-                default: throw InputError(aw + ": unsupported component type " + std::to_string(a.componentType));
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t u; std::memcpy(&u, q, 2); v = normalized ? u / 65535.0 : u; break; }
+                case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t u; std::memcpy(&u, q, 2); v = normalized ? std::max(u / 32767.0, -1.0) : u; break; }
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { v = normalized ? *q / 255.0 : *q; break; }
+                case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t u = (int8_t)*q; v = normalized ? std::max(u / 127.0, -1.0) : u; break; }
+                default: throw InputError(aw + ": unsupported component type " + std::to_string(ctype));
             }
             out[i * ncomp + c] = v;
+        }
+    }
+    return out;
+}
+
+// Reads accessor `index` as `ncomp` doubles per element, checking every range;
+// sparse accessors (glTF 2.0 §3.6.2.3) replace the listed elements of the
+// base (or of zeros, without a bufferView) by their values.
+std::vector<double> read_accessor(const tinygltf::Model& m, int index, int ncomp, const std::string& where) {
+    if (index < 0 || index >= (int)m.accessors.size())
+        throw InputError(where + ": accessor " + std::to_string(index) + " does not exist");
+    const auto& a = m.accessors[index];
+    std::string aw = where + ", accessor " + std::to_string(index);
+    int comps = tinygltf::GetNumComponentsInType(a.type);
+    if (comps != ncomp) throw InputError(aw + ": expected " + std::to_string(ncomp) + " components, got " + std::to_string(comps));
+    if (tinygltf::GetComponentSizeInBytes(a.componentType) <= 0)
+        throw InputError(aw + ": bad component type " + std::to_string(a.componentType));
+    std::vector<double> out = a.bufferView < 0 ? std::vector<double>(a.count * ncomp, 0.0)  // all zeros per spec
+                                               : read_view(m, a.bufferView, a.byteOffset, a.count, ncomp, a.componentType,
+                                                           a.normalized, true, aw);
+    if (a.sparse.isSparse) {
+        const auto& sp = a.sparse;
+        std::string sw = aw + " (sparse)";
+        if (sp.count < 0 || (size_t)sp.count > a.count)
+            throw InputError(sw + ": count " + std::to_string(sp.count) + " exceeds the accessor's " + std::to_string(a.count));
+        int it = sp.indices.componentType;
+        if (it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            it != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            throw InputError(sw + ": indices must be unsigned bytes, shorts or ints");
+        std::vector<double> idx = read_view(m, sp.indices.bufferView, (size_t)std::max(0, sp.indices.byteOffset),
+                                            (size_t)sp.count, 1, it, false, false, sw + " indices");
+        std::vector<double> val = read_view(m, sp.values.bufferView, (size_t)std::max(0, sp.values.byteOffset),
+                                            (size_t)sp.count, ncomp, a.componentType, a.normalized, false, sw + " values");
+        for (size_t i = 0; i < idx.size(); ++i) {
+            if (idx[i] >= (double)a.count)
+                throw InputError(sw + ": index " + std::to_string((long long)idx[i]) + " out of range (" + std::to_string(a.count) + " elements)");
+            for (int c = 0; c < ncomp; ++c) out[(size_t)idx[i] * ncomp + c] = val[i * ncomp + c];
         }
     }
     return out;
@@ -142,6 +174,18 @@ struct Loader {
         if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
             uv = read_accessor(m, it->second, 2, where + " TEXCOORD_0");
             if (uv.size() / 2 != nv) throw InputError(where + ": TEXCOORD_0 count differs from POSITION count");
+        }
+        // COLOR_0 (RGB or RGBA, float or normalised integers) multiplies the
+        // base colour (glTF 2.0 §3.9.2); its alpha is not used.
+        std::vector<double> col;
+        int col_comps = 0;
+        if (auto it = prim.attributes.find("COLOR_0"); it != prim.attributes.end()) {
+            if (it->second < 0 || it->second >= (int)m.accessors.size())
+                throw InputError(where + ": COLOR_0 accessor " + std::to_string(it->second) + " does not exist");
+            col_comps = tinygltf::GetNumComponentsInType(m.accessors[it->second].type);
+            if (col_comps != 3 && col_comps != 4) throw InputError(where + ": COLOR_0 must be VEC3 or VEC4");
+            col = read_accessor(m, it->second, col_comps, where + " COLOR_0");
+            if (col.size() / col_comps != nv) throw InputError(where + ": COLOR_0 count differs from POSITION count");
         }
         for (const auto& a : prim.attributes)
             if (a.first.rfind("JOINTS_", 0) == 0 || a.first.rfind("WEIGHTS_", 0) == 0)
@@ -209,6 +253,14 @@ struct Loader {
                     else warn_once(where + ": zero-length or non-finite normals replaced by the face normal");
                 }
                 for (int c = 0; c < 3; ++c) N[k][c] = (float)n[c];
+                uint32_t bits = VERTEX_WHITE;
+                if (!col.empty()) {
+                    const double* cv = &col[(size_t)col_comps * v[k]];
+                    auto ok = [](double x) { return std::isfinite(x) ? (float)x : 1.0f; };
+                    bits = vertex_color_bits(ok(cv[0]), ok(cv[1]), ok(cv[2]));
+                    if (bits != VERTEX_WHITE) s.vertex_colors = true;
+                }
+                (k == 0 ? sh.n0 : k == 1 ? sh.n1 : sh.n2).w = as_float(bits);
                 if (!uv.empty()) {
                     for (int c = 0; c < 2; ++c) {
                         double x = uv[2 * v[k] + c];

@@ -116,6 +116,7 @@ void Scene::center(float c[3]) const {
 
 Features Scene::features() const {
     Features f;
+    f.vertex_colors = vertex_colors;
     for (const auto& m : materials) {
         f.textures |= m.base_color_tex >= 0 || m.metal_rough_tex >= 0 || m.emission_tex >= 0;
         f.transmission |= m.transmission > 0 && m.metallic < 1;
@@ -135,9 +136,10 @@ std::string Features::defines() const {
     if (area_lights) d += " -DHAS_AREA_LIGHTS";
     if (punctual_lights) d += " -DHAS_PUNCTUAL_LIGHTS";
     if (env_light) d += " -DHAS_ENV_LIGHT";
+    if (vertex_colors) d += " -DHAS_VERTEX_COLORS";
     return d;
 }
 
-Features Features::all() { return Features{true, true, true, true, true}; }
+Features Features::all() { return Features{true, true, true, true, true, true}; }
 
 }  // namespace mlt

@@ -25,6 +25,7 @@ struct Features {
     bool area_lights = false;
     bool punctual_lights = false;
     bool env_light = false;
+    bool vertex_colors = false;
     std::string defines() const;       // e.g. "-DHAS_AREA_LIGHTS -DHAS_TEXTURES"
     static Features all();             // the generic program (bench --features generic)
 };
@@ -39,6 +40,7 @@ struct Scene {
     std::vector<Light> lights;         // area lights from emissive triangles, then punctual, then the environment
     std::vector<float> light_cdf;
     std::vector<float> env;            // environment map and distribution (environment.h); empty: none or uniform
+    bool vertex_colors = false;        // some vertex has a COLOR_0 other than white
     Camera camera{};
     bool has_camera = false;           // false: the default framing camera was used
     Aabb bounds;

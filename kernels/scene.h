@@ -99,6 +99,9 @@ typedef struct {
     float2 uv;
     int material;
     int emitter;
+#ifdef HAS_VERTEX_COLORS
+    float3 color;              /* interpolated COLOR_0 (multiplies the base colour) */
+#endif
 } Surface;
 
 static inline Surface surface_at(const Scene* s, const Hit* h, float3 o, float3 d) {
@@ -120,6 +123,13 @@ static inline Surface surface_at(const Scene* s, const Hit* h, float3 o, float3 
                      sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
     sf.material = sh->material;
     sf.emitter = sh->emitter;
+#ifdef HAS_VERTEX_COLORS
+    uint c0 = as_uint(sh->n0.w), c1 = as_uint(sh->n1.w), c2 = as_uint(sh->n2.w);
+    float3 k0 = (float3)((float)(c0 & 1023u), (float)((c0 >> 10) & 1023u), (float)((c0 >> 20) & 1023u));
+    float3 k1 = (float3)((float)(c1 & 1023u), (float)((c1 >> 10) & 1023u), (float)((c1 >> 20) & 1023u));
+    float3 k2 = (float3)((float)(c2 & 1023u), (float)((c2 >> 10) & 1023u), (float)((c2 >> 20) & 1023u));
+    sf.color = (k0 * b0 + k1 * h->b1 + k2 * h->b2) * (1.0f / 1023.0f);
+#endif
     return sf;
 }
 
@@ -127,6 +137,9 @@ static inline BsdfParams material_params(const Scene* s, const Surface* sf) {
     const __global Material* m = s->materials + sf->material;
     BsdfParams p;
     p.base = m->base_color.xyz;
+#ifdef HAS_VERTEX_COLORS
+    p.base *= sf->color;
+#endif
     p.metallic = m->metallic;
     float rough = m->roughness;
 #ifdef HAS_TEXTURES

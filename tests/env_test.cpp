@@ -281,3 +281,27 @@ TEST(EnvCli, NoLightsMeansAWhiteSkyAndBadMapsAreErrors) {
     EXPECT_NE(rc, 0) << out;
     EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
 }
+
+// COLOR_0 on the device: a Lambertian quad of base colour 0.8 whose vertices
+// are all (1, 0.5, 0.25), under the white sky, is 0.8 x that colour.
+TEST(EnvAnalyticColor, VertexColorMultipliesBaseColor) {
+    MiniGltf g;
+    int m = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0.8,0.8,0.8,1],"metallicFactor":0,)"
+                                R"("roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}}})");
+    g.add_quad({-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, 2, 0}, {0, 0, 1}, m);
+    g.set_camera({0, 0, 1.5f}, 0.8f);
+    g.set_vertex_colors({1.0f, 0.5f, 0.25f});
+    std::string path = mlt_test::tmp_path("env_colored_quad.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 16, 16);
+    ASSERT_TRUE(ls.scene.vertex_colors);
+    RenderSettings st;
+    st.spp = 64;
+    auto img = mlt_test::render_image(ls, st);
+    double mean[3] = {0, 0, 0};
+    for (size_t i = 0; i < img.size(); ++i) mean[i % 3] += img[i] / (img.size() / 3);
+    // 10-bit storage: 0.25 and 0.5 are within 1/2046 of a stored level; the
+    // render's own noise is below 0.3% at 64 spp (a Lambertian under a uniform sky).
+    const double want[3] = {0.8, 0.4, 0.2};
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], want[c], 0.01 * want[c] + 1e-3) << "channel " << c;
+}

@@ -1,5 +1,6 @@
 // glTF loader: small documents written by the test (base64 data: buffers and
 // GLB containers), loaded with mlt::load_gltf and checked exactly.
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -343,6 +344,86 @@ TEST(GltfGeometry, IndexedUint16Uint32AndNonIndexed) {
             EXPECT_EQ(sh.material, 0);
         }
     EXPECT_TRUE(other_warnings(s).empty()) << all_warnings(s);
+}
+
+// Sparse accessors (glTF 2.0 §3.6.2.3): the listed elements of the base
+// replace; without a bufferView the base is zeros.
+TEST(GltfGeometry, SparseAccessorsReplaceListedElements) {
+    Doc d;
+    int base = d.floats({0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0});
+    std::vector<uint16_t> which = {1, 3};
+    std::vector<float> values = {2, 0, 5, 3, 3, 7};
+    int vi = d.add_view(which.data(), which.size() * 2), vv = d.add_view(values.data(), values.size() * 4);
+    std::string sparse = ",\"sparse\":{\"count\":2,\"indices\":{\"bufferView\":" + std::to_string(vi) +
+                         ",\"componentType\":5123},\"values\":{\"bufferView\":" + std::to_string(vv) + "}}";
+    d.acc[base].minmax += sparse;
+    int idx = d.u32({0, 1, 2, 1, 3, 2});
+    // The same edits on an accessor with no bufferView: zeros, then the values.
+    std::vector<float> zvals = {1, 0, 0, 0, 0, 1};
+    std::vector<uint8_t> zwhich = {1, 2};
+    int zvi = d.add_view(zwhich.data(), 2), zvv = d.add_view(zvals.data(), zvals.size() * 4);
+    d.acc.push_back({-1, 0, 5126, 3, "VEC3", ",\"sparse\":{\"count\":2,\"indices\":{\"bufferView\":" + std::to_string(zvi) +
+                     ",\"componentType\":5121},\"values\":{\"bufferView\":" + std::to_string(zvv) + "}}"});
+    int zero_base = (int)d.acc.size() - 1;
+    std::string body = "\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"meshes\":[{\"primitives\":[" +
+                       prim(base, -1, idx, 0) + "," + prim(zero_base, -1, -1, 0) + "]}]," + kLightMaterial;
+    std::string json = d.json(body, true);
+    // Doc writes "bufferView":-1 for the zero base; the spec spells it by omission.
+    for (size_t at; (at = json.find("\"bufferView\":-1,")) != std::string::npos;) json.erase(at, 16);
+    Scene s = load(write_file("sparse.gltf", json));
+    ASSERT_EQ(s.tris.size(), 3u);
+    expect_vec(s.tris[0].p0, 0, 0, 0, "kept");
+    expect_vec(s.tris[0].p1, 2, 0, 5, "replaced element 1");
+    expect_vec(s.tris[1].p1, 3, 3, 7, "replaced element 3");
+    expect_vec(s.tris[1].p2, 0, 1, 0, "kept element 2");
+    expect_vec(s.tris[2].p0, 0, 0, 0, "zero base");
+    expect_vec(s.tris[2].p1, 1, 0, 0, "zero base, replaced");
+    expect_vec(s.tris[2].p2, 0, 0, 1, "zero base, replaced");
+    // A sparse index past the accessor's count is an error naming it.
+    which[1] = 9;
+    Doc bad = d;
+    std::memcpy(&bad.bin[bad.views[vi].offset], which.data(), 4);
+    std::string bj = bad.json(body, true);
+    for (size_t at; (at = bj.find("\"bufferView\":-1,")) != std::string::npos;) bj.erase(at, 16);
+    expect_input_error(write_file("sparse_bad.gltf", bj), {"sparse", "index 9"});
+}
+
+// COLOR_0 multiplies the base colour: stored per vertex (10 bits per channel,
+// linear), RGB or RGBA, floats or normalised integers.
+TEST(GltfGeometry, VertexColorsAreKept) {
+    Doc d;
+    int pos = d.floats({0, 0, 0, 1, 0, 0, 0, 1, 0});
+    int colf = d.floats({1, 0, 0, 1, 0, 0.5f, 0, 1, 0, 0, 1, 0.25f}, 4);
+    std::vector<uint8_t> c8 = {255, 0, 0, 0, 255, 0, 51, 102, 255};
+    int v8 = d.add_view(c8.data(), c8.size());
+    d.acc.push_back({v8, 0, 5121, 3, "VEC3", ",\"normalized\":true"});
+    int colb = (int)d.acc.size() - 1;
+    auto prim_c = [&](int c) {
+        return "{\"attributes\":{\"POSITION\":" + std::to_string(pos) + ",\"COLOR_0\":" + std::to_string(c) + "},\"material\":0}";
+    };
+    std::string body = "\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"meshes\":[{\"primitives\":[" + prim_c(colf) +
+                       "," + prim_c(colb) + "]}]," + kLightMaterial;
+    Scene s = load(write_file("colors.gltf", d.json(body, true)));
+    ASSERT_EQ(s.tris.size(), 2u);
+    EXPECT_TRUE(s.vertex_colors);
+    EXPECT_NE(s.features().defines().find("HAS_VERTEX_COLORS"), std::string::npos);
+    auto rgb = [](float w) {
+        uint32_t b = as_uint(w);
+        return std::array<double, 3>{(b & 1023) / 1023.0, ((b >> 10) & 1023) / 1023.0, ((b >> 20) & 1023) / 1023.0};
+    };
+    const double want[2][3][3] = {{{1, 0, 0}, {0, 0.5, 0}, {0, 0, 1}}, {{1, 0, 0}, {0, 1, 0}, {0.2, 0.4, 1}}};
+    for (int t = 0; t < 2; ++t) {
+        const float ws[3] = {s.shade[t].n0.w, s.shade[t].n1.w, s.shade[t].n2.w};
+        for (int k = 0; k < 3; ++k)
+            for (int c = 0; c < 3; ++c) EXPECT_NEAR(rgb(ws[k])[c], want[t][k][c], 0.6 / 1023) << "tri " << t << " vertex " << k;
+    }
+    // Without COLOR_0 every vertex is white and the program leaves colours out.
+    Doc plain;
+    int p2 = plain.floats({0, 0, 0, 1, 0, 0, 0, 1, 0});
+    Scene w = load(write_file("nocolors.gltf", plain.json("\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"meshes\":[{\"primitives\":[" +
+                                                          prim(p2, -1, -1, 0) + "]}]," + kLightMaterial, true)));
+    EXPECT_FALSE(w.vertex_colors);
+    EXPECT_EQ(as_uint(w.shade[0].n1.w), VERTEX_WHITE);
 }
 
 // ---------------------------------------------------------------- materials

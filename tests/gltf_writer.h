@@ -62,6 +62,8 @@ public:
         for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) p.idx.push_back(base + i);
     }
     void set_camera(V3 pos, float yfov) { cam_ = pos; yfov_ = yfov; }
+    // Every vertex gets COLOR_0 = c (VEC3 floats).
+    void set_vertex_colors(V3 c) { color_ = c; has_color_ = true; }
 
     std::string json() const {
         std::string buf;
@@ -80,15 +82,22 @@ public:
             size_t nv = p.pos.size() / 3;
             int vp = add_view(p.pos.data(), p.pos.size() * 4), vn = add_view(p.nrm.data(), p.nrm.size() * 4);
             int vu = add_view(p.uv.data(), p.uv.size() * 4), vi = add_view(p.idx.data(), p.idx.size() * 4);
+            std::vector<float> colors;
+            for (size_t k = 0; k < nv; ++k) colors.insert(colors.end(), color_.begin(), color_.end());
+            int vc = has_color_ ? add_view(colors.data(), colors.size() * 4) : -1;
             accs << (acc ? "," : "") << "{\"bufferView\":" << vp << ",\"componentType\":5126,\"count\":" << nv
                  << ",\"type\":\"VEC3\",\"min\":[-1e30,-1e30,-1e30],\"max\":[1e30,1e30,1e30]}"
                  << ",{\"bufferView\":" << vn << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC3\"}"
                  << ",{\"bufferView\":" << vu << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC2\"}"
                  << ",{\"bufferView\":" << vi << ",\"componentType\":5125,\"count\":" << p.idx.size()
                  << ",\"type\":\"SCALAR\"}";
+            if (has_color_)
+                accs << ",{\"bufferView\":" << vc << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC3\"}";
             prims << (first ? "" : ",") << "{\"attributes\":{\"POSITION\":" << acc << ",\"NORMAL\":" << acc + 1
-                  << ",\"TEXCOORD_0\":" << acc + 2 << "},\"indices\":" << acc + 3 << ",\"material\":" << mat << "}";
-            acc += 4;
+                  << ",\"TEXCOORD_0\":" << acc + 2;
+            if (has_color_) prims << ",\"COLOR_0\":" << acc + 4;
+            prims << "},\"indices\":" << acc + 3 << ",\"material\":" << mat << "}";
+            acc += has_color_ ? 5 : 4;
             first = false;
         }
         std::ostringstream j;
@@ -118,6 +127,8 @@ private:
     std::map<int, Prim> prims_;
     std::vector<std::string> materials_, images_;
     V3 cam_{0, 0, 3};
+    V3 color_{1, 1, 1};
+    bool has_color_ = false;
     float yfov_ = 0.8f;
 
     int texture_index(const std::string& uri) {

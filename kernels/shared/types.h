@@ -25,11 +25,22 @@ typedef struct MLT_ALIGN16 {
 
 /* Per-triangle shading data, same order as TriGeom. */
 typedef struct MLT_ALIGN16 {
-    float4 n0, n1, n2;          /* world-space vertex normals; w unused */
+    float4 n0, n1, n2;          /* world-space vertex normals; w: the vertex's COLOR_0 as 10-10-10 linear
+                                   unorm bits (vertex_color_bits; all ones = white) */
     float uv[6];                /* texcoord 0 of the three vertices */
     int material;
     int emitter;                /* index into lights[] or -1 */
 } TriShade;
+
+/* COLOR_0 of a vertex packed into a float's bits: r | g << 10 | b << 20, each
+ * round(c x 1023) of the linear colour clamped to [0, 1]. */
+MLT_FN uint vertex_color_bits(float r, float g, float b) {
+    uint R = (uint)(fmin(fmax(r, 0.0f), 1.0f) * 1023.0f + 0.5f);
+    uint G = (uint)(fmin(fmax(g, 0.0f), 1.0f) * 1023.0f + 0.5f);
+    uint B = (uint)(fmin(fmax(b, 0.0f), 1.0f) * 1023.0f + 0.5f);
+    return R | (G << 10) | (B << 20);
+}
+#define VERTEX_WHITE 0x3fffffffu
 
 #define MATF_THIN 1u            /* thin-walled transmission (no refraction) */
 #define MATF_DELTA 2u           /* roughness below MLT_DELTA_ROUGHNESS: exact delta lobes */
