@@ -47,8 +47,9 @@ std::vector<RayBatch> make_rays(const Scene& s, const EmbreeScene& ref, size_t n
         // Primary rays in scanline order over a grid finer than the image when n > W*H.
         size_t pix = i % ((size_t)c.width * c.height);
         float fx = pix % c.width + U(rng), fy = pix / c.width + U(rng);
-        float3 d = camera_direction(c, fx, fy);
-        out[0].rays.push_back(make_float4(c.position.x, c.position.y, c.position.z, INFINITY));
+        float3 po;
+        float3 d = camera_ray(c, fx, fy, &po);
+        out[0].rays.push_back(make_float4(po.x, po.y, po.z, INFINITY));
         out[0].rays.push_back(make_float4(d.x, d.y, d.z, 0));
         float o[3];
         for (int k = 0; k < 3; ++k) o[k] = s.bounds.lo[k] + (s.bounds.hi[k] - s.bounds.lo[k]) * U(rng);

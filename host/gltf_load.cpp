@@ -293,9 +293,12 @@ struct Loader {
         if (n.camera >= 0 && !camera_found) {
             if (n.camera >= (int)m.cameras.size()) throw InputError(where + ": camera " + std::to_string(n.camera) + " does not exist");
             const auto& cam = m.cameras[n.camera];
-            bool match = want_camera.empty() || want_camera == n.name || want_camera == cam.name;
-            if (match && cam.type != "perspective") {
-                warn_once(where + ": " + cam.type + " camera is not supported (only perspective); ignored");
+            // --camera: a node or camera name, or the camera's index in the file.
+            bool by_index = !want_camera.empty() && want_camera.find_first_not_of("0123456789") == std::string::npos &&
+                            want_camera.size() < 10 && std::stoi(want_camera) == n.camera;
+            bool match = want_camera.empty() || want_camera == n.name || want_camera == cam.name || by_index;
+            if (match && cam.type != "perspective" && cam.type != "orthographic") {
+                warn_once(where + ": camera type '" + cam.type + "' is not supported; ignored");
             } else if (match) {
                 double o[3] = {0, 0, 0}, fz[3] = {0, 0, -1}, uy[3] = {0, 1, 0}, fw[3], up[3];
                 float p[3];
@@ -315,10 +318,22 @@ struct Loader {
                 c.forward = make_float4((float)fwn[0], (float)fwn[1], (float)fwn[2], 0);
                 c.right = make_float4((float)r[0], (float)r[1], (float)r[2], 0);
                 c.up = make_float4((float)u[0], (float)u[1], (float)u[2], 0);
-                double yfov = cam.perspective.yfov;
-                if (!(yfov > 0 && yfov < M_PI)) throw InputError(where + ": camera yfov " + std::to_string(yfov) + " is not in (0, pi)");
-                c.tan_half_fov_y = (float)std::tan(0.5 * yfov);
-                c.aspect = cam.perspective.aspectRatio > 0 ? (float)cam.perspective.aspectRatio : 0.0f;
+                if (cam.type == "orthographic") {
+                    // The view's half-height is ymag; its width follows the image's aspect
+                    // (xmag / ymag when no size is given), so pixels stay square.
+                    double xm = std::fabs(cam.orthographic.xmag), ym = std::fabs(cam.orthographic.ymag);
+                    if (!(ym > 0 && std::isfinite(ym)) || !(xm > 0 && std::isfinite(xm)))
+                        throw InputError(where + ": orthographic camera xmag/ymag must be non-zero and finite");
+                    c.orthographic = 1;
+                    c.tan_half_fov_y = (float)ym;
+                    c.aspect = (float)(xm / ym);
+                } else {
+                    double yfov = cam.perspective.yfov;
+                    if (!(yfov > 0 && yfov < M_PI)) throw InputError(where + ": camera yfov " + std::to_string(yfov) + " is not in (0, pi)");
+                    c.orthographic = 0;
+                    c.tan_half_fov_y = (float)std::tan(0.5 * yfov);
+                    c.aspect = cam.perspective.aspectRatio > 0 ? (float)cam.perspective.aspectRatio : 0.0f;
+                }
                 camera_found = true;
             }
         }
@@ -382,7 +397,7 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
     if (L.dropped_degenerate)
         s.warnings.push_back(path + ": " + std::to_string(L.dropped_degenerate) + " zero-area triangles dropped");
     if (!opt.camera_name.empty() && !L.camera_found)
-        throw InputError(path + ": no perspective camera named '" + opt.camera_name + "'");
+        throw InputError(path + ": no camera named or numbered '" + opt.camera_name + "' in the scene");
     if (s.tris.empty()) throw InputError(path + ": the scene has no triangles to render");
 
     float aspect = L.camera_found && s.camera.aspect > 0 ? s.camera.aspect : 0.0f;
@@ -391,7 +406,7 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
     else if (w <= 0) w = aspect > 0 ? std::max(1, (int)std::lround(h * aspect)) : h;
     else if (h <= 0) h = aspect > 0 ? std::max(1, (int)std::lround(w / aspect)) : w;
     if (!L.camera_found) {
-        s.warnings.push_back(path + ": no perspective camera; using a default camera framing the scene");
+        s.warnings.push_back(path + ": no camera; using a default camera framing the scene");
         s.camera = default_camera(s.bounds, (float)w / h);
     }
     s.has_camera = L.camera_found;

@@ -15,8 +15,8 @@
  * adds the number of rays cast to *rays. */
 static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy, uint* rays) {
     const __global SceneInfo* info = s->info;
-    float3 o = info->camera.position.xyz;
-    float3 d = camera_direction(info->camera, fx, fy);
+    float3 o;
+    float3 d = camera_ray(info->camera, fx, fy, &o);
     float3 L = (float3)(0.0f);
     float3 beta = (float3)(1.0f);
     float prev_pdf = 0.0f;

@@ -305,3 +305,30 @@ TEST(EnvAnalyticColor, VertexColorMultipliesBaseColor) {
     const double want[3] = {0.8, 0.4, 0.2};
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(mean[c], want[c], 0.01 * want[c] + 1e-3) << "channel " << c;
 }
+
+// An orthographic camera on the device: a 1 x 1 Lambertian quad (0.5 under
+// the white sky) in a 2 x 2 view covers exactly a quarter of the pixels, its
+// edges on pixel boundaries, at any distance (a perspective view would shrink it).
+TEST(EnvAnalyticCamera, OrthographicViewIsParallel) {
+    for (float z : {1.5f, 6.0f}) {
+        MiniGltf g;
+        int m = g.add_material_json(kLambert);
+        g.add_quad({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, {0, 0, 1}, m);
+        g.set_orthographic({0, 0, z}, 1.0f);
+        std::string path = mlt_test::tmp_path("env_ortho.gltf");
+        std::ofstream(path) << g.json();
+        auto ls = mlt_test::load(path, 16, 16);
+        ASSERT_EQ(ls.scene.camera.orthographic, 1);
+        RenderSettings st;
+        st.spp = 16;
+        auto img = mlt_test::render_image(ls, st);
+        int on_quad = 0, in_between = 0;
+        for (size_t p = 0; p < img.size() / 3; ++p) {
+            double v = img[3 * p + 1];
+            on_quad += v < 0.6;
+            in_between += v >= 0.6 && v < 0.95;
+        }
+        EXPECT_EQ(on_quad, 64) << "camera at z = " << z;
+        EXPECT_EQ(in_between, 0) << "camera at z = " << z;
+    }
+}

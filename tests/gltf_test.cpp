@@ -12,6 +12,7 @@
 
 #include "common.h"
 #include "error.h"
+#include "shared/camera.h"
 
 using namespace mlt;
 
@@ -184,7 +185,7 @@ bool has_warning(const Scene& s, const std::string& part) {
 std::vector<std::string> other_warnings(const Scene& s) {
     std::vector<std::string> r;
     for (const auto& w : s.warnings)
-        if (w.find("no perspective camera; using a default camera") == std::string::npos) r.push_back(w);
+        if (w.find("no camera; using a default camera") == std::string::npos) r.push_back(w);
     return r;
 }
 
@@ -671,11 +672,22 @@ TEST(GltfCamera, FirstPerspectiveCamera) {
     EXPECT_EQ(s2.camera.height, 50);
 }
 
-TEST(GltfCamera, SkipsOrthographicWithWarning) {
+TEST(GltfCamera, OrthographicCameraIsUsed) {
     Scene s = load(write_file("camera_ortho.gltf", camera_doc(true)));
     EXPECT_TRUE(s.has_camera);
-    expect_vec(s.camera.position, 2, 1, 5, "first perspective camera");
-    EXPECT_TRUE(has_warning(s, "orthographic")) << all_warnings(s);
+    EXPECT_TRUE(s.warnings.empty()) << all_warnings(s);
+    EXPECT_EQ(s.camera.orthographic, 1);
+    EXPECT_NEAR(s.camera.tan_half_fov_y, 1.0, kTol) << "ymag";
+    expect_vec(s.camera.position, 0, 0, 0, "the ortho node");
+    EXPECT_EQ(s.camera.width, 512);
+    EXPECT_EQ(s.camera.height, 512) << "xmag / ymag = 1";
+    // Parallel rays: every film position gives the forward direction, from
+    // origins spread over the 2 x 2 view.
+    float3 o0, o1;
+    float3 d0 = camera_ray(s.camera, 0, 0, &o0), d1 = camera_ray(s.camera, 512, 512, &o1);
+    EXPECT_NEAR(d0.z, -1, kTol); EXPECT_NEAR(d1.z, -1, kTol);
+    EXPECT_NEAR(o0.x, -1, 1e-4); EXPECT_NEAR(o0.y, 1, 1e-4);
+    EXPECT_NEAR(o1.x, 1, 1e-4); EXPECT_NEAR(o1.y, -1, 1e-4);
 }
 
 TEST(GltfCamera, SelectByNodeOrCameraName) {
@@ -689,13 +701,19 @@ TEST(GltfCamera, SelectByNodeOrCameraName) {
     }
     Scene a = load(path, "camA");
     expect_vec(a.camera.position, 2, 1, 5, "camA");
+    // By index in the file's cameras: 1 is lensB, 0 lensA.
+    Scene b = load(path, "1");
+    expect_vec(b.camera.position, 0, 0, 9, "camera 1");
+    Scene z = load(path, "0");
+    expect_vec(z.camera.position, 2, 1, 5, "camera 0");
 }
 
 TEST(GltfCamera, MissingNamedCameraThrows) {
     std::string path = write_file("camera_missing.gltf", camera_doc(false));
     expect_input_error(path, {"'nope'", "camera"}, "nope");
-    // an orthographic camera cannot be selected either
+    // a camera on a node outside the scene cannot be selected, by name or index
     expect_input_error(path, {"'ortho'"}, "ortho");
+    expect_input_error(path, {"'2'"}, "2");
 }
 
 TEST(GltfCamera, NoCameraUsesDefaultAndWarns) {
@@ -704,7 +722,7 @@ TEST(GltfCamera, NoCameraUsesDefaultAndWarns) {
     std::string body = "\"nodes\":[{\"mesh\":0}],\"scenes\":[{\"nodes\":[0]}],\"meshes\":[{\"primitives\":[" + prim(pos, -1, -1, 0) + "]}]," + kLightMaterial;
     Scene s = load(write_file("nocamera.gltf", d.json(body, true)), "", 64, 32);
     EXPECT_FALSE(s.has_camera);
-    EXPECT_TRUE(has_warning(s, "no perspective camera")) << all_warnings(s);
+    EXPECT_TRUE(has_warning(s, "no camera")) << all_warnings(s);
     EXPECT_EQ(s.warnings.size(), 1u) << all_warnings(s);
     // Elevated three-quarter view: above, in front (+z) and to the right (+x)
     // of the centre, looking at it, with every corner of the bounds in view.

@@ -62,6 +62,8 @@ public:
         for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) p.idx.push_back(base + i);
     }
     void set_camera(V3 pos, float yfov) { cam_ = pos; yfov_ = yfov; }
+    // An orthographic camera at pos looking down -z, view half-height ymag (square).
+    void set_orthographic(V3 pos, float ymag) { cam_ = pos; ortho_ = ymag; }
     // Every vertex gets COLOR_0 = c (VEC3 floats).
     void set_vertex_colors(V3 c) { color_ = c; has_color_ = true; }
 
@@ -103,7 +105,13 @@ public:
         std::ostringstream j;
         j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0,1]}],"
           << "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"translation\":[" << cam_[0] << "," << cam_[1] << "," << cam_[2]
-          << "]}],\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":" << yfov_ << ",\"znear\":0.01}}],"
+          << "]}],\"cameras\":[";
+        if (ortho_ > 0)
+            j << "{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":" << ortho_ << ",\"ymag\":" << ortho_
+              << ",\"znear\":0.01,\"zfar\":100}}],";
+        else
+            j << "{\"type\":\"perspective\",\"perspective\":{\"yfov\":" << yfov_ << ",\"znear\":0.01}}],";
+        j
           << "\"meshes\":[{\"primitives\":[" << prims.str() << "]}],\"materials\":[";
         for (size_t i = 0; i < materials_.size(); ++i) j << (i ? "," : "") << materials_[i];
         j << "]";
@@ -130,6 +138,7 @@ private:
     V3 color_{1, 1, 1};
     bool has_color_ = false;
     float yfov_ = 0.8f;
+    float ortho_ = 0;
 
     int texture_index(const std::string& uri) {
         for (size_t i = 0; i < images_.size(); ++i)

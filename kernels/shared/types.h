@@ -82,9 +82,11 @@ typedef struct MLT_ALIGN16 {
 typedef struct MLT_ALIGN16 {
     float4 position;            /* world */
     float4 right, up, forward;  /* world-from-camera basis, unit vectors */
-    float tan_half_fov_y;
+    float tan_half_fov_y;       /* orthographic: the half-height of the view (glTF ymag) */
     float aspect;
     int width, height;
+    int orthographic;           /* 1: parallel rays along forward from the image plane through position */
+    int pad0, pad1, pad2;
 } Camera;
 
 /* Scene-wide constants in one small buffer. */
