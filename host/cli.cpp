@@ -42,6 +42,8 @@ static const char* kUsage =
     "\n"
     "render options:\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
+    "  --exposure EV         8-bit outputs: scale by 2^EV before the tone curve [0]\n"
+    "  --tonemap NAME        8-bit outputs: clamp, aces (Narkowicz's fit) or agx [clamp]; linear outputs are untouched\n"
     "  --integrator NAME     pt (path tracer), pssmlt (Kelemen PSSMLT) or pmc (PMC-ERPT) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
@@ -195,6 +197,8 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             st.env.has_color = true;
         } else if (a == "--env-rotate") st.env.rotate_deg = parse_number(a, next(), -1e6, 1e6);
         else if (a == "--env-intensity") st.env.intensity = (float)parse_number(a, next(), 0, 1e30);
+        else if (a == "--exposure") st.display.exposure_ev = parse_number(a, next(), -64, 64);
+        else if (a == "--tonemap") st.display.tonemap = next();
         else if (a == "--quiet") st.progress = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
@@ -219,6 +223,7 @@ static Prepared prepare(const RenderSettings& st) {
     // Validate what can be checked before the long part.
     make_filter(st.filter);
     check_image_format(st.output);
+    check_display(st.display);
     if (st.integrator != "pt" && st.integrator != "pssmlt" && st.integrator != "pmc")
         throw InputError("--integrator '" + st.integrator + "': expected pt, pssmlt or pmc");
     LoadOptions lo;
@@ -280,7 +285,7 @@ static int cmd_reference(RenderSettings st) {
         img[i] = (float)mean;
         var[i] = m > 1 ? (float)(ss / (m - 1) / m) : 0.0f;
     }
-    write_image(st.output, p.scene.camera.width, p.scene.camera.height, img);
+    write_image(st.output, p.scene.camera.width, p.scene.camera.height, img, st.display);
     std::printf("reference %s: %.1f s, %llu samples in %zu parts\n", st.output.c_str(), total.seconds, total.samples, m);
     if (m > 1) {
         // relMSE's expectation against the true image is its mean of var / (r^2 + 0.01).
@@ -325,7 +330,7 @@ static int cmd_render(const RenderSettings& st) {
         if (rs.warning.empty() && black && rs.error.empty())
             rs.warning = rs.integrator + ": no path carried light to the camera: the image is black (no light reaches the view)";
         if (!rs.warning.empty()) std::fprintf(stderr, "warning: %s\n", rs.warning.c_str());
-        write_image(st.output, film.width, film.height, img);
+        write_image(st.output, film.width, film.height, img, st.display);
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
     std::printf("%s\n%s", rs.summary().c_str(), rs.extra_text.c_str());

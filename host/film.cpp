@@ -59,11 +59,6 @@ static std::string lower_ext(const std::string& path) {
     return e;
 }
 
-static float linear_to_srgb(float c) {
-    c = std::clamp(std::isfinite(c) ? c : 0.0f, 0.0f, 1.0f);
-    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-}
-
 static bool is_hdr_ext(const std::string& e) { return e == "exr" || e == "hdr" || e == "pfm"; }
 static bool is_ldr_ext(const std::string& e) {
     return e == "png" || e == "jpg" || e == "jpeg" || e == "tif" || e == "tiff" || e == "bmp";
@@ -74,7 +69,8 @@ void check_image_format(const std::string& path) {
     if (!is_hdr_ext(ext) && !is_ldr_ext(ext))
         throw InputError(path + ": unknown image format '." + ext + "' (use .exr, .png, .jpg, .hdr, .pfm)");
     // The writer and the folder are checked too, so a render is never lost at the end.
-    if (!OIIO::ImageOutput::create(path)) throw InputError(path + ": this OpenImageIO build has no writer for '." + ext + "'");
+    if (ext != "pfm" && !OIIO::ImageOutput::create(path))
+        throw InputError(path + ": this OpenImageIO build has no writer for '." + ext + "'");
     auto slash = path.rfind('/');
     std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
     struct stat st {};
@@ -82,8 +78,20 @@ void check_image_format(const std::string& path) {
     if (access(dir.c_str(), W_OK) != 0) throw InputError(path + ": folder '" + dir + "' is not writable");
 }
 
-void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+// Portable float map: "PF", size, -1 (little-endian), rows bottom to top.
+static void write_pfm(const std::string& path, int width, int height, const std::vector<float>& rgb) {
+    FILE* f = std::fopen(path.c_str(), "wb");
+    if (!f) throw InputError(path + ": cannot open for writing");
+    std::fprintf(f, "PF\n%d %d\n-1.0\n", width, height);
+    bool ok = true;
+    for (int y = height - 1; y >= 0; --y) ok &= std::fwrite(&rgb[(size_t)3 * y * width], sizeof(float), (size_t)3 * width, f) == (size_t)3 * width;
+    ok &= std::fclose(f) == 0;
+    if (!ok) throw InputError(path + ": write failed");
+}
+
+void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb, const DisplayTransform& dt) {
     check_image_format(path);
+    if (lower_ext(path) == "pfm") return write_pfm(path, width, height, rgb);
     bool hdr = is_hdr_ext(lower_ext(path));
     auto out = OIIO::ImageOutput::create(path);
     if (!out) throw InputError(path + ": OpenImageIO cannot write this format: " + OIIO::geterror());
@@ -92,8 +100,7 @@ void write_image(const std::string& path, int width, int height, const std::vect
         if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());
         if (!out->write_image(OIIO::TypeDesc::FLOAT, rgb.data())) throw InputError(path + ": write failed: " + out->geterror());
     } else {
-        std::vector<unsigned char> px(rgb.size());
-        for (size_t i = 0; i < rgb.size(); ++i) px[i] = (unsigned char)std::lround(linear_to_srgb(rgb[i]) * 255.0f);
+        std::vector<uint8_t> px = to_display(rgb, dt);
         OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
         spec.attribute("oiio:ColorSpace", "sRGB");
         if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());

@@ -3,6 +3,8 @@
 #include <string>
 #include <vector>
 
+#include "display.h"
+
 namespace mlt {
 
 struct FilterSpec {
@@ -34,7 +36,10 @@ double filter_coverage_1d(const FilterSpec& f, int x, int n);
 // Writes linear rgb (3 floats per pixel) to `path`; the format follows the
 // extension: .exr (half/float linear), .png/.jpg (8-bit sRGB), .hdr, .pfm.
 // Throws InputError on an unknown extension or a write failure.
-void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb);
+// 8-bit outputs go through `dt` (exposure, tone curve; display.h); linear ones
+// are written as they are.
+void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb,
+                 const DisplayTransform& dt = DisplayTransform());
 // Throws InputError unless `path` names a format write_image supports.
 void check_image_format(const std::string& path);
 // Reads an image as linear rgb (for references). Throws InputError.

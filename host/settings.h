@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 
+#include "display.h"
 #include "environment.h"
 
 namespace mlt {
@@ -29,6 +30,7 @@ struct RenderSettings {
     int reference_parts = 2;           // mlt reference: independent parts
     std::string variance_out;          // mlt reference: per-pixel variance image
     EnvSpec env;                       // --env, --env-color, --env-rotate, --env-intensity
+    DisplayTransform display;          // --exposure, --tonemap (8-bit outputs only)
 
     // Markov chains (pssmlt, pmc). Measured defaults (docs/pmc.md, "Defaults"):
     // PSSMLT keeps Kelemen et al. 2002's large-step probability 0.3; both add
