@@ -1,5 +1,7 @@
 // cli.cpp: the mlt executable. Parses the command line into settings (the only
 // place that does), then calls the library.
+#include <unistd.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -264,7 +266,7 @@ static int cmd_reference(RenderSettings st) {
         Film film(p.scene.camera.width, p.scene.camera.height);
         RenderContext ctx{p.scene, p.bvh, hs, p.devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
         RenderStats rs = render(ctx, film);
-        if (st.progress) std::fprintf(stderr, "\n");
+        if (st.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
         if (!rs.error.empty()) throw InputError(rs.error);
         if (rs.samples == 0) break;
         part.push_back(film.image());
@@ -317,7 +319,7 @@ static int cmd_render(const RenderSettings& st) {
         throw InputError("--log needs --reference");
     }
     RenderStats rs = render(ctx, film);
-    if (st.progress) std::fprintf(stderr, "\n");
+    if (st.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
     if (log)
         std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance): %s  [logging took %.3f s]\n",
                     log->last_line().c_str(), log->seconds_spent());

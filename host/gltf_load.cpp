@@ -205,10 +205,9 @@ struct Loader {
         }
         if (idx.size() % 3) warn_once(where + ": index count is not a multiple of 3; trailing indices ignored");
         int mat = prim.material;
-        if (mat < 0 || mat >= default_material) {
-            if (mat >= default_material) warn_once(where + ": material " + std::to_string(mat) + " does not exist; using the default");
-            mat = default_material;
-        }
+        // An index to nothing is an error, as the glTF validator has it.
+        if (mat >= default_material) throw InputError(where + ": material " + std::to_string(mat) + " does not exist");
+        if (mat < 0) mat = default_material;
 
         // Normals transform by the inverse transpose; a mirroring transform flips winding.
         double a[9] = {xf[0], xf[1], xf[2], xf[4], xf[5], xf[6], xf[8], xf[9], xf[10]};  // columns

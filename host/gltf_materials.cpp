@@ -27,7 +27,9 @@ int add_texture(const tinygltf::Model& m, int tex, bool srgb, const std::string&
     auto key = std::make_pair(tex, srgb);
     if (auto it = tt.index.find(key); it != tt.index.end()) return it->second;
     int src = m.textures[tex].source;
-    if (src < 0 || src >= (int)m.images.size()) {
+    if (src >= (int)m.images.size())
+        throw InputError(where + ": texture " + std::to_string(tex) + " uses image " + std::to_string(src) + ", which does not exist");
+    if (src < 0) {
         s.warnings.push_back(where + ": texture " + std::to_string(tex) + " has no image (maybe an unsupported extension); ignored");
         return -1;
     }

@@ -1,5 +1,7 @@
 #include "render.h"
 
+#include <unistd.h>
+
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -42,6 +44,17 @@ void install_interrupt_handler() {
 
 void print_progress(double f, double secs) {
     const int width = 30;
+    // Into a file or a pipe: one plain line every 5 seconds instead of redraws.
+    static const bool tty = isatty(fileno(stderr)) != 0;
+    if (!tty) {
+        static double next = 5.0;
+        if (secs < next) return;
+        next = secs + 5.0;
+        if (f < 0) std::fprintf(stderr, "progress: %.1f s\n", secs);
+        else std::fprintf(stderr, "progress: %.1f%% after %.1f s\n", 100.0 * std::min(1.0, f), secs);
+        std::fflush(stderr);
+        return;
+    }
     if (f < 0) {
         std::fprintf(stderr, "\r[%-*s] %7.1fs", width, "...", secs);
     } else {

@@ -835,6 +835,22 @@ TEST(GltfErrors, HugeAccessorCount) {
     }
 }
 
+// Indices that point at nothing are errors naming the index (glTF validator).
+TEST(GltfErrors, DanglingIndicesAreErrors) {
+    Doc d;
+    int pos = d.floats(kTri);
+    auto doc = [&](const std::string& mesh_prim, const std::string& extra) {
+        return d.json("\"nodes\":[{\"mesh\":0}" + extra + "],\"scenes\":[{\"nodes\":[0" +
+                          std::string(extra.empty() ? "" : ",1") + "]}],\"meshes\":[{\"primitives\":[" + mesh_prim + "]}]," +
+                          kLightMaterial,
+                      true);
+    };
+    expect_input_error(write_file("dangling_material.gltf", doc(prim(pos, -1, -1, 7), "")), {"material 7", "does not exist"});
+    expect_input_error(write_file("dangling_accessor.gltf", doc(prim(41), "")), {"accessor 41", "does not exist"});
+    expect_input_error(write_file("dangling_node.gltf", doc(prim(pos, -1, -1, 0), ",{\"children\":[9]}")), {"node 9", "does not exist"});
+    expect_input_error(write_file("dangling_camera.gltf", doc(prim(pos, -1, -1, 0), ",{\"camera\":3}")), {"camera 3", "does not exist"});
+}
+
 TEST(GltfErrors, IndexOutOfRange) {
     Doc d;
     int pos = d.floats(kTri);
