@@ -134,8 +134,16 @@ void load_materials(const tinygltf::Model& m, const std::string& file, Scene& s)
         }
         mt.flags = (thin ? MATF_THIN : 0u) | (mt.roughness < MLT_DELTA_ROUGHNESS ? MATF_DELTA : 0u);
         if (g.normalTexture.index >= 0) s.warnings.push_back(where + ": normalTexture is not supported; ignored");
-        if (g.alphaMode == "MASK" || g.alphaMode == "BLEND")
-            s.warnings.push_back(where + ": alphaMode " + g.alphaMode + " is not supported; rendered opaque");
+        if (g.alphaMode == "MASK") {
+            mt.flags |= MATF_ALPHA_MASK;
+            mt.alpha_cutoff = std::max(0.0f, finite_or(g.alphaCutoff, 0.5f, where + " alphaCutoff", s));
+        } else if (g.alphaMode == "BLEND") {
+            mt.flags |= MATF_ALPHA_BLEND;  // stochastic transparency (scene.h, alpha_rejects)
+        } else if (!g.alphaMode.empty() && g.alphaMode != "OPAQUE") {
+            s.warnings.push_back(where + ": alphaMode '" + g.alphaMode + "' is not a glTF mode; rendered opaque");
+        }
+        if (g.occlusionTexture.index >= 0)
+            s.warnings.push_back(where + ": occlusionTexture is ignored (a path tracer computes occlusion)");
         for (const auto& e : g.extensions) {
             static const char* known[] = {"KHR_materials_emissive_strength", "KHR_materials_specular", "KHR_materials_ior",
                                           "KHR_materials_transmission", "KHR_materials_volume"};

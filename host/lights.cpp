@@ -120,6 +120,7 @@ Features Scene::features() const {
     for (const auto& m : materials) {
         f.textures |= m.base_color_tex >= 0 || m.metal_rough_tex >= 0 || m.emission_tex >= 0;
         f.transmission |= m.transmission > 0 && m.metallic < 1;
+        f.alpha |= (m.flags & (MATF_ALPHA_MASK | MATF_ALPHA_BLEND)) != 0;
     }
     for (const auto& l : lights) {
         f.area_lights |= l.type == LIGHT_AREA;
@@ -137,9 +138,10 @@ std::string Features::defines() const {
     if (punctual_lights) d += " -DHAS_PUNCTUAL_LIGHTS";
     if (env_light) d += " -DHAS_ENV_LIGHT";
     if (vertex_colors) d += " -DHAS_VERTEX_COLORS";
+    if (alpha) d += " -DHAS_ALPHA";
     return d;
 }
 
-Features Features::all() { return Features{true, true, true, true, true, true}; }
+Features Features::all() { return Features{true, true, true, true, true, true, true}; }
 
 }  // namespace mlt

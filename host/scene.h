@@ -26,6 +26,7 @@ struct Features {
     bool punctual_lights = false;
     bool env_light = false;
     bool vertex_colors = false;
+    bool alpha = false;                // alphaMode MASK or BLEND somewhere
     std::string defines() const;       // e.g. "-DHAS_AREA_LIGHTS -DHAS_TEXTURES"
     static Features all();             // the generic program (bench --features generic)
 };

@@ -81,9 +81,23 @@ static inline float box_entry(const Ray* r, const float* lo, const float* hi, fl
     return tn <= tf * 1.0000008f ? tn : INFINITY;
 }
 
-/* any_hit != 0: stop at the first hit (shadow rays). Returns 1 if something was hit. */
+#ifdef HAS_ALPHA
+/* Alpha-tested geometry (glTF alphaMode MASK and BLEND): nonzero to ignore a
+ * candidate hit; `scene` is the caller's Scene (scene.h defines it). */
+static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h);
+#endif
+
+/* any_hit != 0: stop at the first hit (shadow rays). Returns 1 if something
+ * was hit. `scene` serves the alpha test (may be 0 without HAS_ALPHA). */
 static inline int bvh_traverse(const __global BvhNode* nodes, const __global TriGeom* tris,
-                               const Ray* r, Hit* hit, int any_hit) {
+                               const Ray* r, Hit* hit, int any_hit, const void* scene) {
+#ifdef HAS_ALPHA
+    /* A candidate goes to `cand` first, so a rejected one keeps the best hit. */
+    Hit cand;
+#define BVH_HIT(i) (intersect_triangle(r, tris + (i), tmax, &cand, (i)) && !alpha_rejects(scene, r, &cand) && (*hit = cand, 1))
+#else
+#define BVH_HIT(i) intersect_triangle(r, tris + (i), tmax, hit, (i))
+#endif
     int stack[BVH_STACK];
     int sp = 0;
     int node = 0;
@@ -99,7 +113,7 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
         /* Leaves are intersected at once; inner children are visited near-first. */
         if (t0 < INFINITY && k0 > 0) {
             for (int i = c0; i < c0 + k0; ++i)
-                if (intersect_triangle(r, tris + i, tmax, hit, i)) {
+                if (BVH_HIT(i)) {
                     found = 1; tmax = hit->t;
                     if (any_hit) return 1;
                 }
@@ -107,7 +121,7 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
         }
         if (t1 < INFINITY && k1 > 0) {
             for (int i = c1; i < c1 + k1; ++i)
-                if (intersect_triangle(r, tris + i, tmax, hit, i)) {
+                if (BVH_HIT(i)) {
                     found = 1; tmax = hit->t;
                     if (any_hit) return 1;
                 }
@@ -127,6 +141,7 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
             node = stack[--sp];
         }
     }
+#undef BVH_HIT
     return found;
 }
 

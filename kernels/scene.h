@@ -59,12 +59,12 @@ static inline float3 offset_ray_origin(float3 p, float3 n, float scene_radius) {
 
 static inline int scene_intersect(const Scene* s, float3 o, float3 d, float tmax, Hit* hit) {
     Ray r = make_ray(o, d, tmax);
-    return bvh_traverse(s->nodes, s->tris, &r, hit, 0);
+    return bvh_traverse(s->nodes, s->tris, &r, hit, 0, (const void*)s);
 }
 static inline int scene_occluded(const Scene* s, float3 o, float3 d, float tmax) {
     Ray r = make_ray(o, d, tmax);
     Hit h;
-    return bvh_traverse(s->nodes, s->tris, &r, &h, 1);
+    return bvh_traverse(s->nodes, s->tris, &r, &h, 1, (const void*)s);
 }
 
 
@@ -91,6 +91,42 @@ static inline float4 sample_texture(const Scene* s, int index, float2 uv) {
     float4 c00 = fetch_texel(s, t, x0, y0), c10 = fetch_texel(s, t, x1, y0);
     float4 c01 = fetch_texel(s, t, x0, y1), c11 = fetch_texel(s, t, x1, y1);
     return mix(mix(c00, c10, ax), mix(c01, c11, ax), ay);
+}
+#endif
+
+#ifdef HAS_ALPHA
+static inline uint alpha_hash(uint h) {
+    h ^= h >> 16; h *= 0x7feb352du; h ^= h >> 15; h *= 0x846ca68bu; h ^= h >> 16;
+    return h;
+}
+/* bvh.h's hook. Alpha is the base colour's (factor x texture; glTF 2.0
+ * §3.9.4). MASK cuts at alpha_cutoff. BLEND is stochastic transparency: the
+ * surface is there with probability alpha, decided by a hash of the ray and
+ * the triangle, so the same path always makes the same choice (the Markov
+ * chains need C(u) to be a function) and different rays choose independently. */
+static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h) {
+    const Scene* s = (const Scene*)scene;
+    const __global TriShade* sh = s->shade + h->prim;
+    const __global Material* m = s->materials + sh->material;
+    uint mode = m->flags & (MATF_ALPHA_MASK | MATF_ALPHA_BLEND);
+    if (!mode) return 0;
+    float a = m->base_color.w;
+#ifdef HAS_TEXTURES
+    if (m->base_color_tex >= 0) {
+        float b0 = 1.0f - h->b1 - h->b2;
+        float2 uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
+                             sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
+        a *= sample_texture(s, m->base_color_tex, uv).w;
+    }
+#endif
+    if (mode & MATF_ALPHA_MASK) return a < m->alpha_cutoff;
+    uint x = alpha_hash((uint)h->prim * 0x9e3779b9u ^ as_uint(r->o.x));
+    x = alpha_hash(x ^ as_uint(r->o.y));
+    x = alpha_hash(x ^ as_uint(r->o.z));
+    x = alpha_hash(x ^ as_uint(r->d.x));
+    x = alpha_hash(x ^ as_uint(r->d.y));
+    x = alpha_hash(x ^ as_uint(r->d.z));
+    return (float)(x >> 8) * (1.0f / 16777216.0f) >= a;
 }
 #endif
 

@@ -10,6 +10,6 @@ __kernel void trace(const __global BvhNode* nodes, const __global TriGeom* tris,
     Ray r = make_ray(o.xyz, d.xyz, o.w);
     Hit h;
     h.t = INFINITY; h.b1 = 0.0f; h.b2 = 0.0f; h.prim = -1;
-    int found = bvh_traverse(nodes, tris, &r, &h, any_hit);
+    int found = bvh_traverse(nodes, tris, &r, &h, any_hit, 0);
     hits[i] = found ? (float4)(h.t, h.b1, h.b2, as_float(h.prim)) : (float4)(INFINITY, 0.0f, 0.0f, as_float(-1));
 }

@@ -64,6 +64,13 @@ public:
     void set_camera(V3 pos, float yfov) { cam_ = pos; yfov_ = yfov; }
     // An orthographic camera at pos looking down -z, view half-height ymag (square).
     void set_orthographic(V3 pos, float ymag) { cam_ = pos; ortho_ = ymag; }
+    // Rotation (quaternion x, y, z, w) of the camera node.
+    void set_camera_rotation(std::array<float, 4> q) { cam_rot_ = q; }
+    // A KHR_lights_punctual directional light of `intensity` travelling along
+    // the node's -z turned by quaternion q.
+    void set_directional_light(std::array<float, 4> q, float intensity) { light_rot_ = q; light_ = intensity; }
+    // Index of the texture reading image `uri` (for add_material_json).
+    int texture(const std::string& uri) { return texture_index(uri); }
     // Every vertex gets COLOR_0 = c (VEC3 floats).
     void set_vertex_colors(V3 c) { color_ = c; has_color_ = true; }
 
@@ -103,9 +110,19 @@ public:
             first = false;
         }
         std::ostringstream j;
-        j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0,1]}],"
-          << "\"nodes\":[{\"mesh\":0},{\"camera\":0,\"translation\":[" << cam_[0] << "," << cam_[1] << "," << cam_[2]
-          << "]}],\"cameras\":[";
+        auto quat = [](const std::array<float, 4>& q) {
+            std::ostringstream o;
+            o << "\"rotation\":[" << q[0] << "," << q[1] << "," << q[2] << "," << q[3] << "]";
+            return o.str();
+        };
+        j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0,1" << (light_ > 0 ? ",2" : "") << "]}],";
+        if (light_ > 0)
+            j << "\"extensionsUsed\":[\"KHR_lights_punctual\"],\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"type\":"
+                 "\"directional\",\"intensity\":" << light_ << "}]}},";
+        j << "\"nodes\":[{\"mesh\":0},{\"camera\":0," << quat(cam_rot_) << ",\"translation\":[" << cam_[0] << "," << cam_[1]
+          << "," << cam_[2] << "]}";
+        if (light_ > 0) j << ",{" << quat(light_rot_) << ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}}";
+        j << "],\"cameras\":[";
         if (ortho_ > 0)
             j << "{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":" << ortho_ << ",\"ymag\":" << ortho_
               << ",\"znear\":0.01,\"zfar\":100}}],";
@@ -139,6 +156,8 @@ private:
     bool has_color_ = false;
     float yfov_ = 0.8f;
     float ortho_ = 0;
+    std::array<float, 4> cam_rot_{0, 0, 0, 1}, light_rot_{0, 0, 0, 1};
+    float light_ = 0;
 
     int texture_index(const std::string& uri) {
         for (size_t i = 0; i < images_.size(); ++i)

@@ -9,7 +9,7 @@ using namespace mlt;
 static_assert(sizeof(BvhNode) == 64, "BvhNode");
 static_assert(sizeof(TriGeom) == 48, "TriGeom");
 static_assert(sizeof(TriShade) == 80, "TriShade");
-static_assert(sizeof(Material) == 80, "Material");
+static_assert(sizeof(Material) == 96, "Material");
 static_assert(sizeof(Texture) == 16, "Texture");
 static_assert(sizeof(Light) == 112, "Light");
 static_assert(sizeof(Camera) == 96, "Camera");

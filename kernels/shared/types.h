@@ -44,6 +44,8 @@ MLT_FN uint vertex_color_bits(float r, float g, float b) {
 
 #define MATF_THIN 1u            /* thin-walled transmission (no refraction) */
 #define MATF_DELTA 2u           /* roughness below MLT_DELTA_ROUGHNESS: exact delta lobes */
+#define MATF_ALPHA_MASK 4u      /* glTF alphaMode MASK: hits with alpha < alpha_cutoff are ignored */
+#define MATF_ALPHA_BLEND 8u     /* glTF alphaMode BLEND: a hit is ignored with probability 1 - alpha */
 
 typedef struct MLT_ALIGN16 {
     float4 base_color;          /* linear rgb, a */
@@ -51,6 +53,8 @@ typedef struct MLT_ALIGN16 {
     float4 specular_color;      /* KHR_materials_specular colour; w = specular factor */
     float metallic, roughness, ior, transmission;
     int base_color_tex, metal_rough_tex, emission_tex, flags;
+    float alpha_cutoff;         /* MATF_ALPHA_MASK */
+    int pad0, pad1, pad2;
 } Material;
 
 /* Texture: RGBA8 texels packed in one uint buffer; srgb != 0 decodes to linear. */
