@@ -166,7 +166,7 @@ struct Loader {
         if (pit == prim.attributes.end()) throw InputError(where + ": primitive has no POSITION attribute");
         std::vector<double> pos = read_accessor(m, pit->second, 3, where + " POSITION");
         size_t nv = pos.size() / 3;
-        std::vector<double> nrm, uv;
+        std::vector<double> nrm, uv, uv1, tan;
         if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) {
             nrm = read_accessor(m, it->second, 3, where + " NORMAL");
             if (nrm.size() != pos.size()) throw InputError(where + ": NORMAL count differs from POSITION count");
@@ -174,6 +174,14 @@ struct Loader {
         if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) {
             uv = read_accessor(m, it->second, 2, where + " TEXCOORD_0");
             if (uv.size() / 2 != nv) throw InputError(where + ": TEXCOORD_0 count differs from POSITION count");
+        }
+        if (auto it = prim.attributes.find("TANGENT"); it != prim.attributes.end()) {
+            tan = read_accessor(m, it->second, 4, where + " TANGENT");
+            if (tan.size() / 4 != nv) throw InputError(where + ": TANGENT count differs from POSITION count");
+        }
+        if (auto it = prim.attributes.find("TEXCOORD_1"); it != prim.attributes.end()) {
+            uv1 = read_accessor(m, it->second, 2, where + " TEXCOORD_1");
+            if (uv1.size() / 2 != nv) throw InputError(where + ": TEXCOORD_1 count differs from POSITION count");
         }
         // COLOR_0 (RGB or RGBA, float or normalised integers) multiplies the
         // base colour (glTF 2.0 §3.9.2); its alpha is not used.
@@ -260,12 +268,47 @@ struct Loader {
                     if (bits != VERTEX_WHITE) s.vertex_colors = true;
                 }
                 (k == 0 ? sh.n0 : k == 1 ? sh.n1 : sh.n2).w = as_float(bits);
-                if (!uv.empty()) {
-                    for (int c = 0; c < 2; ++c) {
-                        double x = uv[2 * v[k] + c];
-                        sh.uv[2 * k + c] = std::isfinite(x) ? (float)x : 0.0f;
-                    }
+                for (int c = 0; c < 2 && !uv.empty(); ++c) {
+                    double x = uv[2 * v[k] + c];
+                    sh.uv[2 * k + c] = std::isfinite(x) ? (float)x : 0.0f;
                 }
+                for (int c = 0; c < 2 && !uv1.empty(); ++c) {
+                    double x = uv1[2 * v[k] + c];
+                    sh.uv1[2 * k + c] = std::isfinite(x) ? (float)x : 0.0f;
+                }
+            }
+            // One tangent per triangle: the file's TANGENTs averaged, or dp/du
+            // of its texture coordinates (set 0); the bitangent sign makes
+            // cross(N, T) x sign point toward decreasing v (glTF's "up" in
+            // the texture, as MikkTSpace gives it).
+            {
+                double t[3] = {0, 0, 0}, sign = 1;
+                double du1 = sh.uv[2] - sh.uv[0], dv1 = sh.uv[3] - sh.uv[1], du2 = sh.uv[4] - sh.uv[0], dv2 = sh.uv[5] - sh.uv[1];
+                double det = du1 * dv2 - du2 * dv1;
+                if (!tan.empty()) {
+                    double sum[3] = {0, 0, 0};
+                    for (int k = 0; k < 3; ++k) {
+                        double w[3];
+                        mat_vector(xf, &tan[4 * v[k]], w);
+                        for (int c = 0; c < 3; ++c) sum[c] += std::isfinite(w[c]) ? w[c] : 0.0;
+                    }
+                    for (int c = 0; c < 3; ++c) t[c] = sum[c];
+                    sign = tan[4 * v[0] + 3] < 0 ? -1 : 1;
+                } else if (det != 0 && std::isfinite(det)) {
+                    double bv[3];
+                    for (int c = 0; c < 3; ++c) {
+                        t[c] = (e1[c] * dv2 - e2[c] * dv1) / det;
+                        bv[c] = (e2[c] * du1 - e1[c] * du2) / det;  // dp/dv
+                    }
+                    double n[3] = {sh.n0.x + sh.n1.x + sh.n2.x, sh.n0.y + sh.n1.y + sh.n2.y, sh.n0.z + sh.n1.z + sh.n2.z};  // the shading side
+                    double nt[3] = {n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]};
+                    sign = nt[0] * bv[0] + nt[1] * bv[1] + nt[2] * bv[2] > 0 ? -1 : 1;
+                } else {
+                    for (int c = 0; c < 3; ++c) t[c] = e1[c];
+                }
+                double tl = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+                if (!(tl > 0) || !std::isfinite(tl)) { t[0] = e1[0]; t[1] = e1[1]; t[2] = e1[2]; tl = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]); }
+                sh.tangent = make_float4((float)(t[0] / tl), (float)(t[1] / tl), (float)(t[2] / tl), (float)sign);
             }
             sh.material = mat;
             sh.emitter = -1;
@@ -376,7 +419,8 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
     if (!warn.empty()) s.warnings.push_back(path + ": " + one_line(warn));
     static const std::set<std::string> supported = {"KHR_materials_emissive_strength", "KHR_materials_specular",
                                                     "KHR_materials_transmission", "KHR_materials_ior",
-                                                    "KHR_materials_volume", "KHR_lights_punctual"};
+                                                    "KHR_materials_volume", "KHR_lights_punctual",
+                                                    "KHR_texture_transform"};
     for (const auto& e : model.extensionsRequired)
         if (!supported.count(e)) throw InputError(path + ": required extension " + e + " is not supported");
     for (const auto& e : model.extensionsUsed)

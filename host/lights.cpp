@@ -118,7 +118,8 @@ Features Scene::features() const {
     Features f;
     f.vertex_colors = vertex_colors;
     for (const auto& m : materials) {
-        f.textures |= m.base_color_tex >= 0 || m.metal_rough_tex >= 0 || m.emission_tex >= 0;
+        f.textures |= m.base_color_tex >= 0 || m.metal_rough_tex >= 0 || m.emission_tex >= 0 || m.normal_tex >= 0;
+        f.normal_maps |= m.normal_tex >= 0;
         f.transmission |= m.transmission > 0 && m.metallic < 1;
         f.alpha |= (m.flags & (MATF_ALPHA_MASK | MATF_ALPHA_BLEND)) != 0;
     }
@@ -139,9 +140,10 @@ std::string Features::defines() const {
     if (env_light) d += " -DHAS_ENV_LIGHT";
     if (vertex_colors) d += " -DHAS_VERTEX_COLORS";
     if (alpha) d += " -DHAS_ALPHA";
+    if (normal_maps) d += " -DHAS_NORMAL_MAPS";
     return d;
 }
 
-Features Features::all() { return Features{true, true, true, true, true, true, true}; }
+Features Features::all() { return Features{true, true, true, true, true, true, true, true}; }
 
 }  // namespace mlt

@@ -27,6 +27,7 @@ struct Features {
     bool env_light = false;
     bool vertex_colors = false;
     bool alpha = false;                // alphaMode MASK or BLEND somewhere
+    bool normal_maps = false;
     std::string defines() const;       // e.g. "-DHAS_AREA_LIGHTS -DHAS_TEXTURES"
     static Features all();             // the generic program (bench --features generic)
 };

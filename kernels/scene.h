@@ -79,9 +79,12 @@ static inline float4 fetch_texel(const Scene* s, const __global Texture* t, int 
     if (t->srgb) c = (float4)(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z), c.w);
     return c;
 }
-/* Bilinear, repeat wrap. */
-static inline float4 sample_texture(const Scene* s, int index, float2 uv) {
+/* Bilinear, repeat wrap, at the texture's own coordinates: its set (uv0 or
+ * uv1) through its transform. */
+static inline float4 sample_texture(const Scene* s, int index, float2 uv0, float2 uv1) {
     const __global Texture* t = s->textures + index;
+    float2 st = t->xf_u.w > 0.5f ? uv1 : uv0;
+    float2 uv = (float2)(t->xf_u.x * st.x + t->xf_u.y * st.y + t->xf_u.z, t->xf_v.x * st.x + t->xf_v.y * st.y + t->xf_v.z);
     float x = (uv.x - floor(uv.x)) * (float)t->width - 0.5f;
     float y = (uv.y - floor(uv.y)) * (float)t->height - 0.5f;
     float fx = floor(x), fy = floor(y);
@@ -116,7 +119,9 @@ static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h) {
         float b0 = 1.0f - h->b1 - h->b2;
         float2 uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
                              sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
-        a *= sample_texture(s, m->base_color_tex, uv).w;
+        float2 uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * h->b1 + sh->uv1[4] * h->b2,
+                              sh->uv1[1] * b0 + sh->uv1[3] * h->b1 + sh->uv1[5] * h->b2);
+        a *= sample_texture(s, m->base_color_tex, uv, uv1).w;
     }
 #endif
     if (mode & MATF_ALPHA_MASK) return a < m->alpha_cutoff;
@@ -132,7 +137,7 @@ static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h) {
 
 typedef struct {
     float3 p, ng, ns;          /* position, geometric and shading normal (same side) */
-    float2 uv;
+    float2 uv, uv1;            /* texture coordinate sets 0 and 1 */
     int material;
     int emitter;
 #ifdef HAS_VERTEX_COLORS
@@ -157,8 +162,35 @@ static inline Surface surface_at(const Scene* s, const Hit* h, float3 o, float3 
     sf.ns = ns;
     sf.uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
                      sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
+#ifdef HAS_TEXTURES
+    sf.uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * h->b1 + sh->uv1[4] * h->b2,
+                      sh->uv1[1] * b0 + sh->uv1[3] * h->b1 + sh->uv1[5] * h->b2);
+#else
+    sf.uv1 = sf.uv;
+#endif
     sf.material = sh->material;
     sf.emitter = sh->emitter;
+#ifdef HAS_NORMAL_MAPS
+    /* Tangent-space normal map (glTF 2.0 §3.9.3): n = T x + B y + N z with
+     * (x, y) scaled by normalTexture.scale, T made orthogonal to the
+     * interpolated normal, B = cross(N, T) x sign. Shading normal only. */
+    const __global Material* mm = s->materials + sf.material;
+    if (mm->normal_tex >= 0) {
+        float3 t = sh->tangent.xyz;
+        t = t - sf.ns * dot(sf.ns, t);
+        float tl = length(t);
+        if (tl > 1e-6f) {
+            t /= tl;
+            float3 b = cross(sf.ns, t) * sh->tangent.w;
+            float4 c = sample_texture(s, mm->normal_tex, sf.uv, sf.uv1);
+            float3 nt = (float3)((2.0f * c.x - 1.0f) * mm->normal_scale, (2.0f * c.y - 1.0f) * mm->normal_scale, 2.0f * c.z - 1.0f);
+            float3 n = t * nt.x + b * nt.y + sf.ns * nt.z;
+            float nl = length(n);
+            /* Keep the mapped normal on the geometric side. */
+            if (nl > 0.0f && isfinite(nl) && dot(n, sf.ng) > 0.0f) sf.ns = n / nl;
+        }
+    }
+#endif
 #ifdef HAS_VERTEX_COLORS
     uint c0 = as_uint(sh->n0.w), c1 = as_uint(sh->n1.w), c2 = as_uint(sh->n2.w);
     float3 k0 = (float3)((float)(c0 & 1023u), (float)((c0 >> 10) & 1023u), (float)((c0 >> 20) & 1023u));
@@ -179,9 +211,9 @@ static inline BsdfParams material_params(const Scene* s, const Surface* sf) {
     p.metallic = m->metallic;
     float rough = m->roughness;
 #ifdef HAS_TEXTURES
-    if (m->base_color_tex >= 0) p.base *= sample_texture(s, m->base_color_tex, sf->uv).xyz;
+    if (m->base_color_tex >= 0) p.base *= sample_texture(s, m->base_color_tex, sf->uv, sf->uv1).xyz;
     if (m->metal_rough_tex >= 0) {
-        float4 mr = sample_texture(s, m->metal_rough_tex, sf->uv);
+        float4 mr = sample_texture(s, m->metal_rough_tex, sf->uv, sf->uv1);
         rough *= mr.y;
         p.metallic *= mr.z;
     }
@@ -200,7 +232,7 @@ static inline float3 material_emission(const Scene* s, const Surface* sf) {
     const __global Material* m = s->materials + sf->material;
     float3 e = m->emission.xyz;
 #ifdef HAS_TEXTURES
-    if (m->emission_tex >= 0) e *= sample_texture(s, m->emission_tex, sf->uv).xyz;
+    if (m->emission_tex >= 0) e *= sample_texture(s, m->emission_tex, sf->uv, sf->uv1).xyz;
 #endif
     return e;
 }

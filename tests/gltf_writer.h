@@ -69,6 +69,8 @@ public:
     // A KHR_lights_punctual directional light of `intensity` travelling along
     // the node's -z turned by quaternion q.
     void set_directional_light(std::array<float, 4> q, float intensity) { light_rot_ = q; light_ = intensity; }
+    // Writes TEXCOORD_1 = (1 - u, v) of TEXCOORD_0 beside it.
+    void set_mirrored_uv1() { uv1_ = true; }
     // Index of the texture reading image `uri` (for add_material_json).
     int texture(const std::string& uri) { return texture_index(uri); }
     // Every vertex gets COLOR_0 = c (VEC3 floats).
@@ -94,6 +96,9 @@ public:
             std::vector<float> colors;
             for (size_t k = 0; k < nv; ++k) colors.insert(colors.end(), color_.begin(), color_.end());
             int vc = has_color_ ? add_view(colors.data(), colors.size() * 4) : -1;
+            std::vector<float> uv1 = p.uv;
+            for (size_t k = 0; k < uv1.size(); k += 2) uv1[k] = 1 - uv1[k];
+            int vt1 = uv1_ ? add_view(uv1.data(), uv1.size() * 4) : -1;
             accs << (acc ? "," : "") << "{\"bufferView\":" << vp << ",\"componentType\":5126,\"count\":" << nv
                  << ",\"type\":\"VEC3\",\"min\":[-1e30,-1e30,-1e30],\"max\":[1e30,1e30,1e30]}"
                  << ",{\"bufferView\":" << vn << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC3\"}"
@@ -102,11 +107,15 @@ public:
                  << ",\"type\":\"SCALAR\"}";
             if (has_color_)
                 accs << ",{\"bufferView\":" << vc << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC3\"}";
+            int acc_uv1 = acc + (has_color_ ? 5 : 4);
+            if (uv1_)
+                accs << ",{\"bufferView\":" << vt1 << ",\"componentType\":5126,\"count\":" << nv << ",\"type\":\"VEC2\"}";
             prims << (first ? "" : ",") << "{\"attributes\":{\"POSITION\":" << acc << ",\"NORMAL\":" << acc + 1
                   << ",\"TEXCOORD_0\":" << acc + 2;
             if (has_color_) prims << ",\"COLOR_0\":" << acc + 4;
+            if (uv1_) prims << ",\"TEXCOORD_1\":" << acc_uv1;
             prims << "},\"indices\":" << acc + 3 << ",\"material\":" << mat << "}";
-            acc += has_color_ ? 5 : 4;
+            acc += (has_color_ ? 5 : 4) + (uv1_ ? 1 : 0);
             first = false;
         }
         std::ostringstream j;
@@ -154,6 +163,7 @@ private:
     V3 cam_{0, 0, 3};
     V3 color_{1, 1, 1};
     bool has_color_ = false;
+    bool uv1_ = false;
     float yfov_ = 0.8f;
     float ortho_ = 0;
     std::array<float, 4> cam_rot_{0, 0, 0, 1}, light_rot_{0, 0, 0, 1};

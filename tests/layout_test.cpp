@@ -8,9 +8,9 @@ using namespace mlt;
 // The host's own view, checked at compile time (STYLE.md 1).
 static_assert(sizeof(BvhNode) == 64, "BvhNode");
 static_assert(sizeof(TriGeom) == 48, "TriGeom");
-static_assert(sizeof(TriShade) == 80, "TriShade");
+static_assert(sizeof(TriShade) == 128, "TriShade");
 static_assert(sizeof(Material) == 96, "Material");
-static_assert(sizeof(Texture) == 16, "Texture");
+static_assert(sizeof(Texture) == 48, "Texture");
 static_assert(sizeof(Light) == 112, "Light");
 static_assert(sizeof(Camera) == 96, "Camera");
 static_assert(sizeof(SceneInfo) == 144, "SceneInfo");

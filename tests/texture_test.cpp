@@ -136,3 +136,118 @@ TEST(Alpha, MaskedHoleLetsShadowRaysThroughAndBlendIsStochastic) {
         }
     }
 }
+
+// ---------------------------------------------------------------- transforms and sets
+
+// KHR_texture_transform and texCoord 1 on the device: the red | green
+// emissive quad of the first test, seen through offset u + 0.5 (green |
+// red), and through TEXCOORD_1 = (1 - u, v) (also green | red); the slot
+// holds the transform offset x rotation x scale.
+TEST(Texture, TransformAndSecondCoordinateSet) {
+    mlt_test::ensure_tmp_dir();
+    std::string png = mlt_test::tmp_path("red_green.png");
+    write_image(png, 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    for (int variant = 0; variant < 2; ++variant) {
+        MiniGltf g;
+        int tex = g.texture("red_green.png");
+        std::string info = variant == 0 ? "{\"index\":" + std::to_string(tex) +
+                                              ",\"extensions\":{\"KHR_texture_transform\":{\"offset\":[0.5,0]}}}"
+                                        : "{\"index\":" + std::to_string(tex) + ",\"texCoord\":1}";
+        int mat = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0,0,0,1],"metallicFactor":0},"emissiveFactor":[1,1,1],"emissiveTexture":)" +
+                                      info + "}");
+        if (variant == 1) g.set_mirrored_uv1();
+        g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
+        g.set_camera({0, 0, 0}, 0.5f);
+        std::string path = mlt_test::tmp_path("textured_xf.gltf");
+        std::ofstream(path) << g.json();
+        auto ls = mlt_test::load(path, 16, 16);
+        ASSERT_EQ(ls.scene.textures.size(), 1u);
+        const Texture& t = ls.scene.textures[0];
+        if (variant == 0) {
+            EXPECT_FLOAT_EQ(t.xf_u.x, 1); EXPECT_FLOAT_EQ(t.xf_u.y, 0); EXPECT_FLOAT_EQ(t.xf_u.z, 0.5f);
+            EXPECT_FLOAT_EQ(t.xf_v.x, 0); EXPECT_FLOAT_EQ(t.xf_v.y, 1); EXPECT_FLOAT_EQ(t.xf_v.z, 0);
+            EXPECT_EQ(t.xf_u.w, 0.0f);
+        } else {
+            EXPECT_EQ(t.xf_u.w, 1.0f) << "texCoord 1";
+            EXPECT_FLOAT_EQ(ls.scene.shade[0].uv1[0], 1.0f - ls.scene.shade[0].uv[0]);
+        }
+        RenderSettings st;
+        st.spp = 4;
+        auto img = mlt_test::render_image(ls, st);
+        auto px = [&](int x, int y) { return &img[3 * (y * 16 + x)]; };
+        const float* left = px(2, 8);
+        const float* right = px(13, 8);
+        EXPECT_NEAR(left[1], 1.0f, 0.02f) << "variant " << variant << ": green on the left";
+        EXPECT_NEAR(left[0], 0.0f, 0.02f) << "variant " << variant;
+        EXPECT_NEAR(right[0], 1.0f, 0.02f) << "variant " << variant << ": red on the right";
+        EXPECT_NEAR(right[1], 0.0f, 0.02f) << "variant " << variant;
+    }
+}
+
+// The transform's matrix: offset x rotation x scale (KHR_texture_transform).
+TEST(Texture, TransformMatrixOrder) {
+    mlt_test::ensure_tmp_dir();
+    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    MiniGltf g;
+    int tex = g.texture("red_green.png");
+    int mat = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorTexture":{"index":)" + std::to_string(tex) +
+                                  R"(,"extensions":{"KHR_texture_transform":{"offset":[0.1,0.2],"rotation":1.5707963267948966,"scale":[2,3]}}}}})");
+    g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
+    std::string path = mlt_test::tmp_path("textured_matrix.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 8, 8);
+    ASSERT_EQ(ls.scene.textures.size(), 1u);
+    const Texture& t = ls.scene.textures[0];
+    // u' = cos sx u + sin sy v + ox; v' = -sin sx u + cos sy v + oy with rotation pi/2.
+    EXPECT_NEAR(t.xf_u.x, 0, 1e-6); EXPECT_NEAR(t.xf_u.y, 3, 1e-6); EXPECT_NEAR(t.xf_u.z, 0.1, 1e-6);
+    EXPECT_NEAR(t.xf_v.x, -2, 1e-6); EXPECT_NEAR(t.xf_v.y, 0, 1e-6); EXPECT_NEAR(t.xf_v.z, 0.2, 1e-6);
+}
+
+// ---------------------------------------------------------------- normal maps
+
+// A Lambertian plane (albedo 0.5) facing +z under a directional light (E = 1)
+// tilted 45 degrees toward +x or +y, with a constant tangent-space normal map
+// tilted 30 degrees the same way: the radiance is 0.5 / pi x (n . l) with n
+// the map's normal (its 8-bit texel, x and y times normalTexture.scale) in
+// the frame T = +x (increasing u), B = +y (decreasing v), N = +z; a wrong
+// bitangent sign would give the 75-degree answer.
+TEST(Texture, NormalMapTiltsTheShadingNormal) {
+    mlt_test::ensure_tmp_dir();
+    struct Case { const char* axis; double scale; };
+    for (Case c : {Case{"x", 1.0}, Case{"y", 1.0}, Case{"x", 0.5}}) {
+        bool x = std::string(c.axis) == "x";
+        uint8_t t[4] = {128, 128, 238, 255};
+        t[x ? 0 : 1] = 191;  // (1 + sin 30) / 2
+        std::string png = mlt_test::tmp_path(std::string("normal_") + c.axis + ".png");
+        write_rgba_png(png, 1, 1, {t[0], t[1], t[2], t[3]});
+        MiniGltf g;
+        int tex = g.texture(std::string("normal_") + c.axis + ".png");
+        std::ostringstream m;
+        m << R"({"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.5,0.5,1],"metallicFactor":0,"roughnessFactor":1},)"
+          << R"("normalTexture":{"index":)" << tex << R"(,"scale":)" << c.scale << "},"
+          << R"("extensions":{"KHR_materials_specular":{"specularFactor":0}}})";
+        int mat = g.add_material_json(m.str());
+        g.add_quad({-1, -1, 0}, {1, -1, 0}, {1, 1, 0}, {-1, 1, 0}, {0, 0, 1}, mat);
+        g.set_orthographic({0, 0, 2}, 1.0f);
+        const float h = 0.38268343f, w = 0.92387953f;  // sin, cos of 22.5 degrees
+        // The light travels along -l: turned about y (toward +x) or about x (toward +y).
+        g.set_directional_light(x ? std::array<float, 4>{0, h, 0, w} : std::array<float, 4>{-h, 0, 0, w}, 1.0f);
+        std::string path = mlt_test::tmp_path(std::string("normal_mapped_") + c.axis + ".gltf");
+        std::ofstream(path) << g.json();
+        auto ls = mlt_test::load(path, 8, 8);
+        EXPECT_TRUE(ls.scene.features().normal_maps);
+        for (const TriShade& sh : ls.scene.shade) {
+            EXPECT_NEAR(sh.tangent.x, 1, 1e-6) << "T = dp/du = +x";
+            EXPECT_EQ(sh.tangent.w, 1.0f) << "B = cross(N, T) = +y, toward decreasing v";
+        }
+        RenderSettings st;
+        st.spp = 16;
+        auto img = mlt_test::render_image(ls, st);
+        double n[3] = {(2 * t[0] / 255.0 - 1) * c.scale, (2 * t[1] / 255.0 - 1) * c.scale, 2 * t[2] / 255.0 - 1};
+        double nl = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        double l[3] = {x ? std::sqrt(0.5) : 0, x ? 0 : std::sqrt(0.5), std::sqrt(0.5)};
+        double expected = 0.5 / M_PI * (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / nl;
+        for (size_t i = 0; i < img.size(); i += 3)
+            ASSERT_NEAR(img[i], expected, 2e-3 * expected) << c.axis << " scale " << c.scale << " pixel " << i / 3;
+    }
+}

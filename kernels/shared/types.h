@@ -30,6 +30,10 @@ typedef struct MLT_ALIGN16 {
     float uv[6];                /* texcoord 0 of the three vertices */
     int material;
     int emitter;                /* index into lights[] or -1 */
+    float uv1[6];               /* texcoord 1 (glTF TEXCOORD_1; 0 when absent) */
+    int pad0, pad1;
+    float4 tangent;             /* world tangent (direction of increasing u), w = bitangent sign
+                                   (glTF TANGENT averaged over the triangle, or from its uv) */
 } TriShade;
 
 /* COLOR_0 of a vertex packed into a float's bits: r | g << 10 | b << 20, each
@@ -54,12 +58,20 @@ typedef struct MLT_ALIGN16 {
     float metallic, roughness, ior, transmission;
     int base_color_tex, metal_rough_tex, emission_tex, flags;
     float alpha_cutoff;         /* MATF_ALPHA_MASK */
-    int pad0, pad1, pad2;
+    int normal_tex;             /* tangent-space normal map, or -1 */
+    float normal_scale;         /* glTF normalTexture.scale: scales the map's x and y */
+    int pad0;
 } Material;
 
-/* Texture: RGBA8 texels packed in one uint buffer; srgb != 0 decodes to linear. */
+/* Texture: RGBA8 texels packed in one uint buffer; srgb != 0 decodes to linear.
+ * One per (image, colour space, texture coordinate set, transform) a material
+ * uses; slots of one image share its texels. The lookup coordinate is
+ * (dot(xf_u.xyz, (s, t, 1)), dot(xf_v.xyz, (s, t, 1))) of the set's (s, t):
+ * KHR_texture_transform's offset x rotation x scale (identity without it). */
 typedef struct MLT_ALIGN16 {
     int width, height, offset, srgb;
+    float4 xf_u;                /* w: texture coordinate set, 0 or 1 */
+    float4 xf_v;
 } Texture;
 
 #define LIGHT_AREA 0
