@@ -148,8 +148,6 @@ void load_materials(const tinygltf::Model& m, const std::string& file, Scene& s)
             e[k] = std::max(0.0f, finite_or(k < (int)g.emissiveFactor.size() ? g.emissiveFactor[k] : 0.0, 0.0f, where + " emissiveFactor", s)) * strength;
         mt.emission = make_float4(e[0], e[1], e[2], 0);
         mt.emission_tex = add_texture(m, g.emissiveTexture, true, where, s, tt);
-        if (mt.emission_tex >= 0 && e[0] + e[1] + e[2] > 0)
-            s.warnings.push_back(where + ": emissive texture modulates emission in shading, but light sampling uses the constant factor");
 
         if (auto it = g.extensions.find("KHR_materials_specular"); it != g.extensions.end()) {
             float sf = std::clamp(finite_or(value_number(it->second, "specularFactor", 1.0), 1.0f, where + " specularFactor", s), 0.0f, 1.0f);

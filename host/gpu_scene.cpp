@@ -31,7 +31,13 @@ GpuScene::GpuScene(Device& dev, const Scene& s, const FlatBvh& bvh, const SceneI
     tris = upload(dev, bvh.tris, "triangles", bytes);
     shade = upload(dev, bvh.shade, "triangle shading", bytes);
     materials = upload(dev, s.materials, "materials", bytes);
-    lights = upload(dev, s.lights, "lights", bytes);
+    // Area lights learn their triangle's place in the BVH order, where the
+    // kernels read its texture coordinates and material (textured emitters).
+    std::vector<Light> ls = s.lights;
+    for (Light& l : ls) l.tri = -1;
+    for (size_t i = 0; i < bvh.shade.size(); ++i)
+        if (bvh.shade[i].emitter >= 0 && bvh.shade[i].emitter < (int)ls.size()) ls[bvh.shade[i].emitter].tri = (int)i;
+    lights = upload(dev, ls, "lights", bytes);
     light_cdf = upload(dev, s.light_cdf, "light CDF", bytes);
     // A scene without textures allocates none (the kernel never reads them).
     textures = upload(dev, s.textures, "textures", bytes);

@@ -50,6 +50,34 @@ void add_punctual_light(const tinygltf::Model& m, int li, const Mat4& xf, const 
 
 static float lum(const float4& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
+// Mean luminance of texture slot `tex` over triangle `sh` (nearest texels at
+// 25 points): the weight of a textured emitter's pick probability. NEE uses
+// this probability exactly, so an estimate is enough.
+static double texture_mean_luminance(const Scene& s, int tex, const TriShade& sh) {
+    const Texture& t = s.textures[tex];
+    auto decode = [&](uint32_t v, int sh_bits) {
+        double c = ((v >> sh_bits) & 255u) / 255.0;
+        return t.srgb ? (c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)) : c;
+    };
+    const int n = 5;
+    double sum = 0;
+    int count = 0;
+    for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n - i; ++j) {
+            double b1 = (i + 1.0 / 3) / n, b2 = (j + 1.0 / 3) / n, b0 = 1 - b1 - b2;
+            const float* uvs = t.xf_u.w > 0.5f ? sh.uv1 : sh.uv;
+            double su = uvs[0] * b0 + uvs[2] * b1 + uvs[4] * b2, sv = uvs[1] * b0 + uvs[3] * b1 + uvs[5] * b2;
+            double u = t.xf_u.x * su + t.xf_u.y * sv + t.xf_u.z, v = t.xf_v.x * su + t.xf_v.y * sv + t.xf_v.z;
+            int x = (int)std::floor((u - std::floor(u)) * t.width), y = (int)std::floor((v - std::floor(v)) * t.height);
+            x = std::min(std::max(x, 0), t.width - 1);
+            y = std::min(std::max(y, 0), t.height - 1);
+            uint32_t px = s.texels[(size_t)t.offset + (size_t)y * t.width + x];
+            sum += 0.2126 * decode(px, 0) + 0.7152 * decode(px, 8) + 0.0722 * decode(px, 16);
+            ++count;
+        }
+    return sum / count;
+}
+
 void finalize_lights(Scene& s) {
     std::vector<Light> punctual;
     for (const auto& l : s.lights)
@@ -76,9 +104,12 @@ void finalize_lights(Scene& s) {
         l.axis = make_float4((float)(cr[0] / cl), (float)(cr[1] / cl), (float)(cr[2] / cl), 0);
         l.radiance = m.emission;
         l.area = (float)area;
+        l.tri = -1;
         s.shade[i].emitter = (int)s.lights.size();
         s.lights.push_back(l);
-        power.push_back(M_PI * area * lum(m.emission));  // one-sided Lambertian emitter
+        double p = M_PI * area * lum(m.emission);  // one-sided Lambertian emitter
+        if (m.emission_tex >= 0 && m.emission_tex < (int)s.textures.size()) p *= texture_mean_luminance(s, m.emission_tex, sh);
+        power.push_back(p);
     }
     float r = s.radius();
     for (auto& l : punctual) {

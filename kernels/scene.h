@@ -290,6 +290,20 @@ static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1,
         if (c <= 0.0f) return 0;  /* behind the one-sided emitter */
         ls->pdf = l->pmf * d2 / (c * l->area);
         ls->L = l->radiance.xyz;
+#ifdef HAS_TEXTURES
+        /* A textured emitter: its emission at the sampled point, as a hit there
+         * would see it (Light.p0..p2 keep the triangle's vertex order). */
+        if (l->tri >= 0) {
+            const __global TriShade* sh = s->shade + l->tri;
+            const __global Material* m = s->materials + sh->material;
+            if (m->emission_tex >= 0) {
+                float b0 = 1.0f - b.x - b.y;
+                float2 uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * b.x + sh->uv[4] * b.y, sh->uv[1] * b0 + sh->uv[3] * b.x + sh->uv[5] * b.y);
+                float2 uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * b.x + sh->uv1[4] * b.y, sh->uv1[1] * b0 + sh->uv1[3] * b.x + sh->uv1[5] * b.y);
+                ls->L *= sample_texture(s, m->emission_tex, uv, uv1).xyz;
+            }
+        }
+#endif
         ls->lp = q;
         ls->ln = n;
         return ls->pdf > 0.0f && isfinite(ls->pdf);

@@ -251,3 +251,57 @@ TEST(Texture, NormalMapTiltsTheShadingNormal) {
             ASSERT_NEAR(img[i], expected, 2e-3 * expected) << c.axis << " scale " << c.scale << " pixel " << i / 3;
     }
 }
+
+// ---------------------------------------------------------------- textured emitters
+
+// NEE samples a textured emitter with its texture: a 2 x 2 quad light at z = 1
+// facing down, textured red | red | green | green (4 x 1, sRGB 255 -> 1),
+// lights a small Lambertian patch (albedo 0.5) at (-0.5, 0, 0) under its red
+// half. The patch's radiance is 0.5 / pi x the irradiance, integrated here
+// over the emitter with the kernels' bilinear, repeat-wrapped lookup. The
+// constant factor alone (what NEE used before) would light blue too.
+TEST(Texture, TexturedEmitterIsSampledWithItsTexture) {
+    mlt_test::ensure_tmp_dir();
+    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    MiniGltf g;
+    int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1, "red_green.png");
+    int patch = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.5,0.5,1],"metallicFactor":0,"roughnessFactor":1},
+        "extensions":{"KHR_materials_specular":{"specularFactor":0}}})");
+    g.add_quad({-1, -1, 1}, {1, -1, 1}, {1, 1, 1}, {-1, 1, 1}, {0, 0, -1}, light);
+    const float r = 0.05f, cx = -0.5f;
+    g.add_quad({cx - r, -r, 0}, {cx + r, -r, 0}, {cx + r, r, 0}, {cx - r, r, 0}, {0, 0, 1}, patch);
+    g.set_orthographic({cx, 0, 0.5f}, r);
+    std::string path = mlt_test::tmp_path("textured_emitter.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 8, 8);
+    for (const auto& w : ls.scene.warnings) EXPECT_EQ(w.find("constant factor"), std::string::npos) << w;
+    // The two triangles of the light split red and green unequally: their pick
+    // probabilities follow their mean emission.
+    ASSERT_GE(ls.scene.lights.size(), 2u);
+    EXPECT_NE(ls.scene.lights[0].pmf, ls.scene.lights[1].pmf);
+    RenderSettings st;
+    st.spp = 256;
+    auto img = mlt_test::render_image(ls, st);
+    double mean[3] = {0, 0, 0};
+    for (size_t i = 0; i < img.size(); ++i) mean[i % 3] += img[i] / (img.size() / 3);
+    // Expected: irradiance at 5 x 5 points of the patch from a 400 x 400 grid on the light.
+    auto texel = [](int i) { i = (i % 4 + 4) % 4; return i < 2 ? std::array<double, 2>{1, 0} : std::array<double, 2>{0, 1}; };
+    double E[2] = {0, 0};
+    const int N = 400, P = 5;
+    for (int py = 0; py < P; ++py)
+        for (int px = 0; px < P; ++px) {
+            double qx = cx - r + 2 * r * (px + 0.5) / P, qy = -r + 2 * r * (py + 0.5) / P;
+            for (int j = 0; j < N; ++j)
+                for (int i = 0; i < N; ++i) {
+                    double x = -1 + 2.0 * (i + 0.5) / N, y = -1 + 2.0 * (j + 0.5) / N;
+                    double u = (x + 1) / 2, fx = u * 4 - 0.5, f0 = std::floor(fx), a = fx - f0;
+                    auto c0 = texel((int)f0), c1 = texel((int)f0 + 1);
+                    double dx = x - qx, dy = y - qy, d2 = dx * dx + dy * dy + 1.0;
+                    double g2 = 1.0 / (d2 * d2) * (4.0 / (N * N));  // cos cos / r^2 dA with cos = 1 / r
+                    for (int c = 0; c < 2; ++c) E[c] += ((1 - a) * c0[c] + a * c1[c]) * g2 / (P * P);
+                }
+        }
+    for (int c = 0; c < 2; ++c) EXPECT_NEAR(mean[c], 0.5 / M_PI * E[c], 0.02 * 0.5 / M_PI * E[c]) << "channel " << c;
+    EXPECT_NEAR(mean[2], 0.0, 1e-6) << "blue";
+    EXPECT_GT(E[0], 1.5 * E[1]) << "the patch is under the red half";
+}

@@ -92,7 +92,7 @@ typedef struct MLT_ALIGN16 {
     float cos_outer;            /* spot cone, glTF KHR_lights_punctual */
     float cos_inner;
     int env_width, env_height;  /* env: map size in texels; 0 x 0 for a uniform colour */
-    int pad0;
+    int tri;                    /* area: its triangle in BVH order (shade[]), set on upload; -1 elsewhere */
 } Light;
 
 typedef struct MLT_ALIGN16 {
