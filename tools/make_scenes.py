@@ -12,6 +12,7 @@ Usage:
     make_scenes.py                      # all scenes into ../scenes
     make_scenes.py --scene door         # one scene
     make_scenes.py --furnace-albedo 0.8 --furnace-emission 0.25 --out f.gltf
+    make_scenes.py --scene city --out build/city.gltf   # 1.2M triangles (not written by default)
 """
 
 import argparse
@@ -20,6 +21,7 @@ import json
 import math
 import os
 import struct
+import zlib
 
 FLOAT = 5126
 UNSIGNED_INT = 5125
@@ -103,6 +105,7 @@ class Geometry:
 
     def __init__(self):
         self.positions, self.normals, self.indices = [], [], []
+        self.uvs = None  # optional TEXCOORD_0, one per position
 
     def quad(self, corners, facing=None):
         """Add a planar quad with a flat normal.
@@ -200,6 +203,12 @@ class Gltf:
         pos, nrm, idx = geometry.positions, geometry.normals, geometry.indices
         assert len(pos) == len(nrm) and idx and len(idx) % 3 == 0
         pack3 = lambda vs: b''.join(struct.pack('<3f', *v) for v in vs)
+        attributes = {}
+        if geometry.uvs is not None:
+            assert len(geometry.uvs) == len(pos)
+            uv_data = b''.join(struct.pack('<2f', *t) for t in geometry.uvs)
+            attributes['TEXCOORD_0'] = self._accessor(self._view(uv_data, ARRAY_BUFFER), FLOAT,
+                                                      len(pos), 'VEC2')
         lo = [f32(min(p[i] for p in pos)) for i in range(3)]
         hi = [f32(max(p[i] for p in pos)) for i in range(3)]
         p_acc = self._accessor(self._view(pack3(pos), ARRAY_BUFFER), FLOAT,
@@ -209,8 +218,9 @@ class Gltf:
         i_data = struct.pack('<%dI' % len(idx), *idx)
         i_acc = self._accessor(self._view(i_data, ELEMENT_ARRAY_BUFFER),
                                UNSIGNED_INT, len(idx), 'SCALAR')
+        attributes.update({'POSITION': p_acc, 'NORMAL': n_acc})
         self.doc['meshes'].append({'name': name, 'primitives': [{
-            'attributes': {'POSITION': p_acc, 'NORMAL': n_acc},
+            'attributes': attributes,
             'indices': i_acc, 'material': material, 'mode': TRIANGLES}]})
         return len(self.doc['meshes']) - 1
 
@@ -227,6 +237,13 @@ class Gltf:
             self.extensions.update(extensions)
         self.doc['materials'].append(mat)
         return len(self.doc['materials']) - 1
+
+    def add_texture_png(self, png_bytes):
+        """An embedded PNG image and a texture reading it; returns the texture index."""
+        uri = 'data:image/png;base64,' + base64.b64encode(png_bytes).decode('ascii')
+        self.doc.setdefault('images', []).append({'uri': uri})
+        self.doc.setdefault('textures', []).append({'source': len(self.doc['images']) - 1})
+        return len(self.doc['textures']) - 1
 
     def add_emitter(self, name, strength=None, color=(1.0, 1.0, 1.0)):
         """Black emissive material, optionally boosted by emissive_strength."""
@@ -478,7 +495,80 @@ def furnace(albedo=0.5, emission=1.0, scale=1.0, offset=0.0, light_outside=False
     return gltf
 
 
-SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace}
+def png_rgb(width, height, pixel):
+    """PNG bytes of an 8-bit RGB image; pixel(x, y) -> (r, g, b)."""
+    raw = b''.join(b'\x00' + bytes(c for x in range(width) for c in pixel(x, y)) for y in range(height))
+    def chunk(kind, data):
+        return (struct.pack('>I', len(data)) + kind + data
+                + struct.pack('>I', zlib.crc32(kind + data) & 0xffffffff))
+    return (b'\x89PNG\r\n\x1a\n' + chunk(b'IHDR', struct.pack('>IIBBBBB', width, height, 8, 2, 0, 0, 0))
+            + chunk(b'IDAT', zlib.compress(raw, 9)) + chunk(b'IEND', b''))
+
+
+def torus_geometry(major, minor, segments, rings):
+    """Torus about +Y with smooth normals and uvs (u around, v across)."""
+    g = Geometry()
+    g.uvs = []
+    for i in range(rings + 1):
+        a = 2.0 * math.pi * i / rings
+        for j in range(segments + 1):
+            b = 2.0 * math.pi * j / segments
+            n = [math.cos(a) * math.cos(b), math.sin(b), math.sin(a) * math.cos(b)]
+            c = [major * math.cos(a), 0.0, major * math.sin(a)]
+            g.positions.append([c[k] + minor * n[k] for k in range(3)])
+            g.normals.append(n)
+            g.uvs.append([4.0 * i / rings, j / segments])
+    row = segments + 1
+    for i in range(rings):
+        for j in range(segments):
+            v00 = i * row + j
+            g.indices += [v00, v00 + 1, v00 + row, v00 + 1, v00 + row + 1, v00 + row]
+    return g
+
+
+def sphere_geometry(radius, segments, rings):
+    g = Geometry()
+    g.uv_sphere((0.0, 0.0, 0.0), radius, segments, rings)
+    g.uvs = []
+    for i in range(rings + 1):
+        for j in range(segments + 1):
+            g.uvs.append([4.0 * j / segments, 2.0 * i / rings])
+    return g
+
+
+def city():
+    """A large scene for the benchmarks: 48 textured instances of three
+    ~25k-triangle meshes (1.2M triangles once flattened) on a textured
+    ground, lit by the default white sky (it has no lights)."""
+    gltf = Gltf('city')
+    checker = lambda a, b: png_rgb(64, 64, lambda x, y: a if ((x // 8) + (y // 8)) % 2 else b)
+    tex = [gltf.add_texture_png(checker((200, 60, 40), (230, 220, 200))),
+           gltf.add_texture_png(checker((40, 90, 200), (220, 230, 240))),
+           gltf.add_texture_png(checker((60, 160, 70), (240, 240, 200))),
+           gltf.add_texture_png(checker((90, 90, 90), (170, 170, 170)))]
+    mats = []
+    for k in range(4):
+        mats.append(gltf.add_material('mat%d' % k, [1.0, 1.0, 1.0, 1.0], roughness=0.5 + 0.1 * k))
+        gltf.doc['materials'][-1]['pbrMetallicRoughness']['baseColorTexture'] = {'index': tex[k]}
+    meshes = [gltf.add_mesh('sphere', sphere_geometry(1.0, 160, 80), mats[0]),
+              gltf.add_mesh('torus', torus_geometry(1.0, 0.35, 80, 160), mats[1]),
+              gltf.add_mesh('ring', torus_geometry(0.9, 0.12, 64, 200), mats[2])]
+    ground = Geometry()
+    ground.quad([[-40.0, 0.0, 40.0], [40.0, 0.0, 40.0], [40.0, 0.0, -40.0], [-40.0, 0.0, -40.0]], (0.0, 1.0, 0.0))
+    ground.uvs = [[0.0, 40.0], [40.0, 40.0], [40.0, 0.0], [0.0, 0.0]]
+    gltf.add_node('ground', gltf.add_mesh('ground', ground, mats[3]))
+    for i in range(48):
+        x, z = (i % 8) * 4.0 - 14.0, (i // 8) * 4.0 - 10.0
+        angle = 0.7 * i
+        q = [0.0, math.sin(0.5 * angle), 0.0, math.cos(0.5 * angle)]
+        s = 0.8 + 0.4 * ((i * 37) % 11) / 10.0
+        gltf.add_node('instance%d' % i, meshes[i % 3], translation=[x, 1.2 * s, z], rotation=q, scale=[s, s, s])
+    gltf.add_camera([0.0, 9.0, 22.0], 0.8, rotation=look_at_quaternion([0.0, 9.0, 22.0], [0.0, 0.0, -2.0]))
+    return gltf
+
+
+SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace, 'city': city}
+DEFAULT_SCENES = ['caustic', 'cornell', 'door', 'furnace']  # city is large: written on request
 
 
 def main():
@@ -495,7 +585,7 @@ def main():
                     help='a light outside the closed cube, which the camera inside can never see')
     args = ap.parse_args()
 
-    names = [args.scene] if args.scene else sorted(SCENES)
+    names = [args.scene] if args.scene else DEFAULT_SCENES
     if args.out and not args.scene:
         names = ['furnace']
     for name in names:
