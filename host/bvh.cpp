@@ -23,8 +23,9 @@ struct Node {
     bool leaf;
 };
 struct Inner : Node {
-    RTCBounds bounds[2];
-    Node* child[2];
+    unsigned n;
+    RTCBounds bounds[4];
+    Node* child[4];
 };
 struct Leaf : Node {
     int count;
@@ -32,15 +33,17 @@ struct Leaf : Node {
 };
 
 void* create_node(RTCThreadLocalAllocator alloc, unsigned int nchild, void*) {
-    MLT_CHECK(nchild == 2, "binary BVH expected");
+    MLT_CHECK(nchild >= 1 && nchild <= 4, "BVH4 expected");
     void* mem = rtcThreadLocalAlloc(alloc, sizeof(Inner), 16);
     Inner* n = new (mem) Inner;
     n->leaf = false;
-    n->child[0] = n->child[1] = nullptr;
+    n->n = nchild;
+    for (auto& c : n->child) c = nullptr;
     return n;
 }
 void set_children(void* node, void** children, unsigned int n, void*) {
     for (unsigned i = 0; i < n; ++i) static_cast<Inner*>(node)->child[i] = static_cast<Node*>(children[i]);
+    static_cast<Inner*>(node)->n = n;
 }
 void set_bounds(void* node, const RTCBounds** b, unsigned int n, void*) {
     for (unsigned i = 0; i < n; ++i) static_cast<Inner*>(node)->bounds[i] = *b[i];
@@ -55,15 +58,23 @@ void* create_leaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims,
     return l;
 }
 
+float& lane(float4& v, int i) { return i == 0 ? v.x : i == 1 ? v.y : i == 2 ? v.z : v.w; }
+
+BvhNode empty_node() {
+    BvhNode n{};
+    for (int i = 0; i < 4; ++i) { n.child[i] = -1; n.count[i] = -1; }
+    return n;
+}
+
 struct Flattener {
     const Scene& s;
     FlatBvh& out;
     void emit_child(int node, int slot, const Node* c, const RTCBounds& b, int depth) {
-        BvhNode& n = out.nodes[node];
-        float* lo = slot == 0 ? n.lo0 : n.lo1;
-        float* hi = slot == 0 ? n.hi0 : n.hi1;
-        lo[0] = b.lower_x; lo[1] = b.lower_y; lo[2] = b.lower_z;
-        hi[0] = b.upper_x; hi[1] = b.upper_y; hi[2] = b.upper_z;
+        {
+            BvhNode& n = out.nodes[node];
+            lane(n.lo_x, slot) = b.lower_x; lane(n.lo_y, slot) = b.lower_y; lane(n.lo_z, slot) = b.lower_z;
+            lane(n.hi_x, slot) = b.upper_x; lane(n.hi_y, slot) = b.upper_y; lane(n.hi_z, slot) = b.upper_z;
+        }
         int child, count;
         if (c->leaf) {
             const Leaf* l = static_cast<const Leaf*>(c);
@@ -74,19 +85,20 @@ struct Flattener {
                 out.tris.push_back(s.tris[l->prims[i]]);
                 out.shade.push_back(s.shade[l->prims[i]]);
             }
+            if (count == 0) count = -1;  // an empty leaf is an empty slot
         } else {
             count = 0;
             child = flatten(static_cast<const Inner*>(c), depth + 1);
         }
         BvhNode& m = out.nodes[node];  // re-fetch: flatten() may have grown the vector
-        if (slot == 0) { m.child0 = child; m.count0 = count; } else { m.child1 = child; m.count1 = count; }
+        m.child[slot] = child;
+        m.count[slot] = count;
     }
     int flatten(const Inner* in, int depth) {
         out.depth = std::max(out.depth, depth);
         int idx = (int)out.nodes.size();
-        out.nodes.push_back(BvhNode{});
-        emit_child(idx, 0, in->child[0], in->bounds[0], depth);
-        emit_child(idx, 1, in->child[1], in->bounds[1], depth);
+        out.nodes.push_back(empty_node());
+        for (unsigned i = 0; i < in->n; ++i) emit_child(idx, (int)i, in->child[i], in->bounds[i], depth);
         return idx;
     }
 };
@@ -114,8 +126,8 @@ FlatBvh build_bvh(const Scene& s, const BvhOptions& opt) {
     args.byteSize = sizeof(args);
     args.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
     args.buildFlags = RTC_BUILD_FLAG_NONE;
-    args.maxBranchingFactor = 2;
-    args.maxDepth = 60;  // the kernel's stack holds 64 entries
+    args.maxBranchingFactor = 4;
+    args.maxDepth = 30;  // the kernel's stack holds 3 per level (BVH_STACK = 96)
     args.sahBlockSize = 1;
     args.minLeafSize = 1;
     args.maxLeafSize = (unsigned)opt.max_leaf;
@@ -135,24 +147,23 @@ FlatBvh build_bvh(const Scene& s, const BvhOptions& opt) {
         rtcReleaseBVH(bvh);
         throw InputError("Embree BVH build failed (error " + std::to_string(rtcGetDeviceError(embree_device())) + ")");
     }
-    out.nodes.reserve(2 * s.tris.size() / std::max(1, opt.max_leaf) + 2);
+    out.nodes.reserve(s.tris.size() / std::max(1, opt.max_leaf) + 2);
     Flattener f{s, out};
     if (root->leaf) {
-        // A one-leaf tree: a root whose second slot is empty.
-        out.nodes.push_back(BvhNode{});
+        // A one-leaf tree: a root whose other slots are empty.
+        out.nodes.push_back(empty_node());
         RTCBounds b{};
         Aabb a;
         for (const auto& g : s.tris) { a.grow(&g.p0.x); a.grow(&g.p1.x); a.grow(&g.p2.x); }
         b.lower_x = a.lo[0]; b.lower_y = a.lo[1]; b.lower_z = a.lo[2];
         b.upper_x = a.hi[0]; b.upper_y = a.hi[1]; b.upper_z = a.hi[2];
         f.emit_child(0, 0, root, b, 0);
-        out.nodes[0].child1 = -1;
-        out.nodes[0].count1 = 0;
     } else {
         f.flatten(static_cast<Inner*>(root), 0);
     }
     rtcReleaseBVH(bvh);
     MLT_CHECK(out.tris.size() == s.tris.size(), "every triangle lands in exactly one leaf");
+    MLT_CHECK(out.depth <= 30, "BVH deeper than the traversal stack allows");
     out.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }

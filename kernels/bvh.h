@@ -1,4 +1,4 @@
-/* bvh.h: closest-hit and any-hit traversal of the flattened two-wide BVH
+/* bvh.h: closest-hit and any-hit traversal of the flattened four-wide BVH
  * (layout in kernels/shared/types.h, docs/bvh.md) with the watertight
  * ray/triangle test of Woop, Benthin and Wald 2013 (JCGT 2(1)). */
 #ifndef MLT_BVH_H
@@ -9,7 +9,7 @@
  * edge; a fused multiply-add would break that, so no contraction here. */
 #pragma OPENCL FP_CONTRACT OFF
 
-#define BVH_STACK 64
+#define BVH_STACK 96  /* 3 pushes per level of a tree at most 30 deep (host/bvh.cpp) */
 
 typedef struct {
     float3 o, d, inv_d;
@@ -69,18 +69,6 @@ static inline int intersect_triangle(const Ray* r, const __global TriGeom* tri, 
     return 1;
 }
 
-/* Slab test; returns entry distance or INFINITY. */
-static inline float box_entry(const Ray* r, const float* lo, const float* hi, float tmax) {
-    float tx0 = (lo[0] - r->o.x) * r->inv_d.x, tx1 = (hi[0] - r->o.x) * r->inv_d.x;
-    float ty0 = (lo[1] - r->o.y) * r->inv_d.y, ty1 = (hi[1] - r->o.y) * r->inv_d.y;
-    float tz0 = (lo[2] - r->o.z) * r->inv_d.z, tz1 = (hi[2] - r->o.z) * r->inv_d.z;
-    float tn = fmax(fmax(fmin(tx0, tx1), fmin(ty0, ty1)), fmax(fmin(tz0, tz1), 0.0f));
-    float tf = fmin(fmin(fmax(tx0, tx1), fmax(ty0, ty1)), fmin(fmax(tz0, tz1), tmax));
-    /* Conservative far distance, 1 + 2*gamma(3) (Ize 2013, "Robust BVH Ray
-     * Traversal", JCGT 2(2)), so rays through shared edges and flat boxes are kept. */
-    return tn <= tf * 1.0000008f ? tn : INFINITY;
-}
-
 #ifdef HAS_ALPHA
 /* Alpha-tested geometry (glTF alphaMode MASK and BLEND): nonzero to ignore a
  * candidate hit; `scene` is the caller's Scene (scene.h defines it). */
@@ -88,7 +76,11 @@ static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h);
 #endif
 
 /* any_hit != 0: stop at the first hit (shadow rays). Returns 1 if something
- * was hit. `scene` serves the alpha test (may be 0 without HAS_ALPHA). */
+ * was hit. `scene` serves the alpha test (may be 0 without HAS_ALPHA).
+ * Four child boxes per node are slab-tested at once (float4); the far
+ * distance is scaled by 1 + 2 gamma(3) (Ize 2013, "Robust BVH Ray Traversal",
+ * JCGT 2(2)) so rays through shared edges and flat boxes are kept. Leaves are
+ * intersected at once; inner children are visited nearest first. */
 static inline int bvh_traverse(const __global BvhNode* nodes, const __global TriGeom* tris,
                                const Ray* r, Hit* hit, int any_hit, const void* scene) {
 #ifdef HAS_ALPHA
@@ -103,39 +95,47 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
     int node = 0;
     float tmax = r->tmax;
     int found = 0;
+    const float4 ox = (float4)(r->o.x), oy = (float4)(r->o.y), oz = (float4)(r->o.z);
+    const float4 ix = (float4)(r->inv_d.x), iy = (float4)(r->inv_d.y), iz = (float4)(r->inv_d.z);
     while (1) {
         const __global BvhNode* n = nodes + node;
-        float lo0[3] = {n->lo0[0], n->lo0[1], n->lo0[2]}, hi0[3] = {n->hi0[0], n->hi0[1], n->hi0[2]};
-        float lo1[3] = {n->lo1[0], n->lo1[1], n->lo1[2]}, hi1[3] = {n->hi1[0], n->hi1[1], n->hi1[2]};
-        int c0 = n->child0, c1 = n->child1, k0 = n->count0, k1 = n->count1;
-        float t0 = c0 >= 0 ? box_entry(r, lo0, hi0, tmax) : INFINITY;
-        float t1 = c1 >= 0 ? box_entry(r, lo1, hi1, tmax) : INFINITY;
-        /* Leaves are intersected at once; inner children are visited near-first. */
-        if (t0 < INFINITY && k0 > 0) {
-            for (int i = c0; i < c0 + k0; ++i)
-                if (BVH_HIT(i)) {
-                    found = 1; tmax = hit->t;
-                    if (any_hit) return 1;
-                }
-            t0 = INFINITY;
-        }
-        if (t1 < INFINITY && k1 > 0) {
-            for (int i = c1; i < c1 + k1; ++i)
-                if (BVH_HIT(i)) {
-                    found = 1; tmax = hit->t;
-                    if (any_hit) return 1;
-                }
-            t1 = INFINITY;
-        }
-        int go0 = t0 < tmax, go1 = t1 < tmax;
-        if (go0 && go1) {
-            int near = t0 <= t1 ? c0 : c1, far = t0 <= t1 ? c1 : c0;
-            if (sp < BVH_STACK) stack[sp++] = far;
-            node = near;
-        } else if (go0) {
-            node = c0;
-        } else if (go1) {
-            node = c1;
+        float4 ax = (n->lo_x - ox) * ix, bx = (n->hi_x - ox) * ix;
+        float4 ay = (n->lo_y - oy) * iy, by = (n->hi_y - oy) * iy;
+        float4 az = (n->lo_z - oz) * iz, bz = (n->hi_z - oz) * iz;
+        float4 tn = fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), (float4)(0.0f)));
+        float4 tf = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), (float4)(tmax)));
+        int4 cnt = vload4(0, n->count), ch = vload4(0, n->child);
+        int4 inside = (tn <= tf * 1.0000008f) & (cnt >= 0);
+        float tv[4];
+        int cv[4], kv[4], hv[4];
+        vstore4(tn, 0, tv);
+        vstore4(ch, 0, cv);
+        vstore4(cnt, 0, kv);
+        vstore4(inside, 0, hv);
+        /* Leaves first (they may shorten tmax), then the inner children hit
+         * before tmax, sorted by entry distance (insertion sort of at most 4). */
+        for (int c = 0; c < 4; ++c)
+            if (hv[c] && kv[c] > 0) {
+                for (int i = cv[c]; i < cv[c] + kv[c]; ++i)
+                    if (BVH_HIT(i)) {
+                        found = 1; tmax = hit->t;
+                        if (any_hit) return 1;
+                    }
+            }
+        float qt[4];
+        int qn[4], m = 0;
+        for (int c = 0; c < 4; ++c)
+            if (hv[c] && kv[c] == 0 && tv[c] < tmax) {
+                int j = m++;
+                while (j > 0 && qt[j - 1] < tv[c]) { qt[j] = qt[j - 1]; qn[j] = qn[j - 1]; --j; }
+                qt[j] = tv[c];
+                qn[j] = cv[c];
+            }
+        /* qt descending: push the far ones, go to the nearest. */
+        if (m > 0) {
+            for (int j = 0; j < m - 1; ++j)
+                if (sp < BVH_STACK) stack[sp++] = qn[j];
+            node = qn[m - 1];
         } else {
             if (sp == 0) break;
             node = stack[--sp];

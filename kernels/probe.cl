@@ -6,7 +6,7 @@
 __kernel void probe(__global int* out) {
     if (get_global_id(0) != 0) return;
     int k = 0;
-    out[k++] = sizeof(BvhNode);  out[k++] = OFF(BvhNode, child0); out[k++] = OFF(BvhNode, lo1); out[k++] = OFF(BvhNode, count1);
+    out[k++] = sizeof(BvhNode);  out[k++] = OFF(BvhNode, child); out[k++] = OFF(BvhNode, hi_x); out[k++] = OFF(BvhNode, count);
     out[k++] = sizeof(TriGeom);  out[k++] = OFF(TriGeom, p2);
     out[k++] = sizeof(TriShade); out[k++] = OFF(TriShade, uv);    out[k++] = OFF(TriShade, material); out[k++] = OFF(TriShade, emitter);
     out[k++] = sizeof(Material); out[k++] = OFF(Material, metallic); out[k++] = OFF(Material, base_color_tex); out[k++] = OFF(Material, flags);

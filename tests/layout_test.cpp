@@ -6,7 +6,7 @@
 using namespace mlt;
 
 // The host's own view, checked at compile time (STYLE.md 1).
-static_assert(sizeof(BvhNode) == 64, "BvhNode");
+static_assert(sizeof(BvhNode) == 128, "BvhNode");
 static_assert(sizeof(TriGeom) == 48, "TriGeom");
 static_assert(sizeof(TriShade) == 128, "TriShade");
 static_assert(sizeof(Material) == 96, "Material");
@@ -34,7 +34,7 @@ TEST(Layout, HostMatchesDevice) {
     std::vector<int> d(PROBE_COUNT);
     dev.read(out, d.data(), d.size() * sizeof(int));
     std::vector<int> h = {
-        (int)sizeof(BvhNode), (int)offsetof(BvhNode, child0), (int)offsetof(BvhNode, lo1), (int)offsetof(BvhNode, count1),
+        (int)sizeof(BvhNode), (int)offsetof(BvhNode, child), (int)offsetof(BvhNode, hi_x), (int)offsetof(BvhNode, count),
         (int)sizeof(TriGeom), (int)offsetof(TriGeom, p2),
         (int)sizeof(TriShade), (int)offsetof(TriShade, uv), (int)offsetof(TriShade, material), (int)offsetof(TriShade, emitter),
         (int)sizeof(Material), (int)offsetof(Material, metallic), (int)offsetof(Material, base_color_tex), (int)offsetof(Material, flags),

@@ -7,15 +7,15 @@
 #include "compat.h"
 MLT_BEGIN
 
-/* Two-wide BVH node holding both children's boxes (Aila & Laine 2009 layout).
- * count_i > 0: child_i is a leaf = triangles [child_i, child_i + count_i).
- * count_i == 0 and child_i >= 0: child_i is an inner node index.
- * child_i < 0: empty slot (only in a one-leaf tree). See docs/bvh.md. */
+/* Four-wide BVH node holding its children's boxes in SoA (lane i of each
+ * float4 is child i), so a ray tests all four with vector operations.
+ * count[i] > 0: child i is a leaf = triangles [child[i], child[i] + count[i]).
+ * count[i] == 0: child[i] is an inner node index.
+ * count[i] < 0: empty slot. See docs/bvh.md. */
 typedef struct MLT_ALIGN16 {
-    float lo0[3]; int child0;
-    float hi0[3]; int count0;
-    float lo1[3]; int child1;
-    float hi1[3]; int count1;
+    float4 lo_x, hi_x, lo_y, hi_y, lo_z, hi_z;
+    int child[4];
+    int count[4];
 } BvhNode;
 
 /* Triangle vertices in BVH leaf order (w unused). */
