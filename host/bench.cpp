@@ -11,6 +11,7 @@
 #include "bvh.h"
 #include "chains.h"
 #include "device.h"
+#include "environment.h"
 #include "error.h"
 #include "film.h"
 #include "gpu_scene.h"
@@ -262,11 +263,22 @@ int run_bench(const BenchSettings& b) {
             LoadOptions lo;
             lo.width = b.width;
             lo.height = b.height;
+            auto tl = std::chrono::steady_clock::now();
             Scene s = load_gltf(path, lo);
+            light_scene(s, EnvSpec());
+            double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
             FlatBvh bvh = build_bvh(s);
             EmbreeScene ref(bvh.tris);
             std::string name = path.substr(path.rfind('/') + 1);
             std::printf("\n-- %s: %zu triangles, %dx%d\n", name.c_str(), bvh.tris.size(), b.width, b.height);
+            // What the scene costs before any ray: loading, the BVH, device memory.
+            size_t scene_bytes = 0;
+            {
+                GpuScene gs(dev, s, bvh, make_scene_info(s, bvh, b.max_depth, 3, FilterSpec{}));
+                scene_bytes = gs.bytes;
+            }
+            std::printf("load %.2f s; BVH build %.3f s (%zu nodes, depth %d); scene on the device %.1f MB\n", load_s,
+                        bvh.build_seconds, bvh.nodes.size(), bvh.depth, scene_bytes / 1048576.0);
 
             // Program build: cold (a nonce define defeats our cache and PoCL's) and cached.
             char nonce[64];
@@ -312,6 +324,8 @@ int run_bench(const BenchSettings& b) {
             std::printf("chain mutations/s: depth 8 %.3g, depth 64 %.3g (ratio %.2f); bytes per chain %zu / %zu\n",
                         c8.fused_mps, c64.fused_mps, c8.fused_mps / c64.fused_mps, c8.bytes_per_chain, c64.bytes_per_chain);
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
+               << ", \"load_s\": " << load_s << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "
+               << bvh.nodes.size() << ", \"scene_device_bytes\": " << scene_bytes
                << ", \"rays\": [" << rj.str() << "], \"build_cold_s\": " << cold.seconds
                << ", \"build_cached_s\": " << cached.seconds << ", \"build_generic_cold_s\": " << gen_cold.seconds
                << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen

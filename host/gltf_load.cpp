@@ -426,6 +426,9 @@ Scene load_gltf_memory(const std::string& data, const std::string& base_dir, con
     for (const auto& e : model.extensionsUsed)
         if (!supported.count(e)) s.warnings.push_back(path + ": extension " + e + " is not supported; ignored");
 
+    if (!model.animations.empty())
+        s.warnings.push_back(path + ": " + std::to_string(model.animations.size()) +
+                             " animation(s) are not supported; the scene is rendered at rest");
     load_materials(model, path, s);
     Loader L{model, s, path, (int)s.materials.size() - 1, 0, 0, {}};
     int scene = model.defaultScene >= 0 ? model.defaultScene : 0;
