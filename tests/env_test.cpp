@@ -55,6 +55,20 @@ MapLight make_map_light(double rotate_deg) {
     return m;
 }
 
+// Sum of f(direction, texel x, texel y) x dω over S x S points per texel of
+// the map's (u, v) grid, dω = 2 pi^2 sin(theta) du dv.
+template <typename F>
+double sphere_quadrature(const MapLight& m, int S, F f) {
+    double sum = 0;
+    for (int y = 0; y < MAP_H * S; ++y)
+        for (int x = 0; x < MAP_W * S; ++x) {
+            double u = (x + 0.5) / (MAP_W * S), v = (y + 0.5) / (MAP_H * S);
+            float3 d = env_direction((float)u, (float)v, m.light.p0.x, m.light.p0.y);
+            sum += f(d, x / S, y / S) * 2 * M_PI * M_PI * std::sin(M_PI * v) / ((double)MAP_W * S * MAP_H * S);
+        }
+    return sum;
+}
+
 }  // namespace
 
 TEST(Env, MappingRoundTrips) {
@@ -81,15 +95,7 @@ TEST(Env, PdfIntegratesToOne) {
         MapLight m = make_map_light(rot);
         // 8 x 8 points per texel: dω = 2 pi^2 sin(theta) du dv cancels the
         // pdf's 1 / sin(theta), so the sum is exact up to rounding.
-        const int S = 8;
-        double sum = 0;
-        for (int y = 0; y < MAP_H * S; ++y)
-            for (int x = 0; x < MAP_W * S; ++x) {
-                double u = (x + 0.5) / (MAP_W * S), v = (y + 0.5) / (MAP_H * S);
-                float3 d = env_direction((float)u, (float)v, m.light.p0.x, m.light.p0.y);
-                double dw = 2 * M_PI * M_PI * std::sin(M_PI * v) / ((double)MAP_W * S * MAP_H * S);
-                sum += env_pdf(&m.light, m.data.data(), d) * dw;
-            }
+        double sum = sphere_quadrature(m, 8, [&](float3 d, int, int) { return env_pdf(&m.light, m.data.data(), d); });
         EXPECT_NEAR(sum, 1.0, 1e-4) << "rotation " << rot;
     }
     // A uniform environment: the uniform sphere.
@@ -243,16 +249,9 @@ TEST_P(EnvAnalytic, MapWithABrightPatch) {
     // quadrature: 16 x 16 points per texel.
     MapLight m = make_map_light(30);
     const std::vector<float> rgb = patch_map();
-    const int S = 16;
-    double e = 0;
-    for (int y = 0; y < MAP_H * S; ++y)
-        for (int x = 0; x < MAP_W * S; ++x) {
-            double u = (x + 0.5) / (MAP_W * S), v = (y + 0.5) / (MAP_H * S);
-            float3 d = env_direction((float)u, (float)v, m.light.p0.x, m.light.p0.y);
-            if (d.z <= 0) continue;
-            double L = rgb[3 * ((y / S) * MAP_W + x / S)];
-            e += L * d.z * 2 * M_PI * M_PI * std::sin(M_PI * v) / ((double)MAP_W * S * MAP_H * S);
-        }
+    double e = sphere_quadrature(m, 16, [&](float3 d, int x, int y) {
+        return d.z > 0 ? rgb[3 * (y * MAP_W + x)] * d.z : 0.0;
+    });
     double expected = 0.5 / M_PI * e * st.env.intensity;
     std::printf("[env patch] expected %.5f\n", expected);
     mlt_test::check_furnace(quad_scene(), expected, integ == "pt" ? 64 : 256, 8, integ, 0, st);

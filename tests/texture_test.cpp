@@ -16,37 +16,49 @@ using namespace mlt;
 
 namespace {
 
-TEST(Texture, EmissiveTextureIsSampledOnTheDevice) {
+// The 4x1 texture "red_green.png": two red texels, then two green (sRGB 255 -> linear 1).
+void write_red_green_png() {
     mlt_test::ensure_tmp_dir();
-    // 4x1 texture: two red texels, then two green (sRGB 255 -> linear 1).
-    std::string png = mlt_test::tmp_path("red_green.png");
-    write_image(png, 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
-    // A quad at z = -2 facing the camera at the origin, u = 0 at x = -1.
-    MiniGltf g;
-    int mat = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1, "red_green.png");
+    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+}
+
+// A quad at z = -2 facing a camera at the origin (u = 0 at x = -1), written to `name`.
+std::string facing_quad_scene(MiniGltf& g, int mat, const std::string& name) {
     g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
     g.set_camera({0, 0, 0}, 0.5f);
-    std::string path = mlt_test::tmp_path("textured.gltf");
+    std::string path = mlt_test::tmp_path(name);
     std::ofstream(path) << g.json();
+    return path;
+}
+
+// Renders the 16x16 facing-quad scene and checks pixels 2 and 13 of row 8
+// (u = 0.33 and 0.67: bilinear lookups there blend two red or two green
+// texels only) against the red and green expected on each side.
+void expect_sides(const mlt_test::LoadedScene& ls, float left_red, float right_red, const std::string& what) {
+    RenderSettings st;
+    st.spp = 4;
+    auto img = mlt_test::render_image(ls, st);
+    const float* left = &img[3 * (8 * 16 + 2)];
+    const float* right = &img[3 * (8 * 16 + 13)];
+    EXPECT_NEAR(left[0], left_red, 0.02f) << what << ": left red";
+    EXPECT_NEAR(left[1], 1 - left_red, 0.02f) << what << ": left green";
+    EXPECT_NEAR(right[0], right_red, 0.02f) << what << ": right red";
+    EXPECT_NEAR(right[1], 1 - right_red, 0.02f) << what << ": right green";
+    EXPECT_NEAR(left[2] + right[2], 0.0f, 0.02f) << what << ": blue";
+}
+
+TEST(Texture, EmissiveTextureIsSampledOnTheDevice) {
+    write_red_green_png();
+    MiniGltf g;
+    int mat = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1, "red_green.png");
+    std::string path = facing_quad_scene(g, mat, "textured.gltf");
     auto ls = mlt_test::load(path, 16, 16);
     ASSERT_EQ(ls.scene.textures.size(), 1u);
     EXPECT_EQ(ls.scene.textures[0].width, 4);
     EXPECT_EQ(ls.scene.textures[0].srgb, 1);
     EXPECT_TRUE(ls.scene.features().textures);
-    RenderSettings st;
-    st.spp = 4;
-    auto img = mlt_test::render_image(ls, st);
-    // Camera at the origin looking down -z; the quad fills the view (u in about
-    // [0.25, 0.75]). Pixels 2 and 13 see u = 0.33 and 0.67: bilinear lookups
-    // there blend two red or two green texels only.
-    auto px = [&](int x, int y) { return &img[3 * (y * 16 + x)]; };
-    const float* left = px(2, 8);
-    const float* right = px(13, 8);
-    EXPECT_NEAR(left[0], 1.0f, 0.02f);
-    EXPECT_NEAR(left[1], 0.0f, 0.02f);
-    EXPECT_NEAR(right[0], 0.0f, 0.02f);
-    EXPECT_NEAR(right[1], 1.0f, 0.02f);
-    EXPECT_NEAR(left[2] + right[2], 0.0f, 0.02f);
+    // Camera at the origin looking down -z; the quad fills the view (u in about [0.25, 0.75]).
+    expect_sides(ls, 1, 0, "red | green");
 }
 
 }  // namespace
@@ -144,9 +156,7 @@ TEST(Alpha, MaskedHoleLetsShadowRaysThroughAndBlendIsStochastic) {
 // red), and through TEXCOORD_1 = (1 - u, v) (also green | red); the slot
 // holds the transform offset x rotation x scale.
 TEST(Texture, TransformAndSecondCoordinateSet) {
-    mlt_test::ensure_tmp_dir();
-    std::string png = mlt_test::tmp_path("red_green.png");
-    write_image(png, 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    write_red_green_png();
     for (int variant = 0; variant < 2; ++variant) {
         MiniGltf g;
         int tex = g.texture("red_green.png");
@@ -156,10 +166,7 @@ TEST(Texture, TransformAndSecondCoordinateSet) {
         int mat = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0,0,0,1],"metallicFactor":0},"emissiveFactor":[1,1,1],"emissiveTexture":)" +
                                       info + "}");
         if (variant == 1) g.set_mirrored_uv1();
-        g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
-        g.set_camera({0, 0, 0}, 0.5f);
-        std::string path = mlt_test::tmp_path("textured_xf.gltf");
-        std::ofstream(path) << g.json();
+        std::string path = facing_quad_scene(g, mat, "textured_xf.gltf");
         auto ls = mlt_test::load(path, 16, 16);
         ASSERT_EQ(ls.scene.textures.size(), 1u);
         const Texture& t = ls.scene.textures[0];
@@ -171,30 +178,18 @@ TEST(Texture, TransformAndSecondCoordinateSet) {
             EXPECT_EQ(t.xf_u.w, 1.0f) << "texCoord 1";
             EXPECT_FLOAT_EQ(ls.scene.shade[0].uv1[0], 1.0f - ls.scene.shade[0].uv[0]);
         }
-        RenderSettings st;
-        st.spp = 4;
-        auto img = mlt_test::render_image(ls, st);
-        auto px = [&](int x, int y) { return &img[3 * (y * 16 + x)]; };
-        const float* left = px(2, 8);
-        const float* right = px(13, 8);
-        EXPECT_NEAR(left[1], 1.0f, 0.02f) << "variant " << variant << ": green on the left";
-        EXPECT_NEAR(left[0], 0.0f, 0.02f) << "variant " << variant;
-        EXPECT_NEAR(right[0], 1.0f, 0.02f) << "variant " << variant << ": red on the right";
-        EXPECT_NEAR(right[1], 0.0f, 0.02f) << "variant " << variant;
+        expect_sides(ls, 0, 1, "variant " + std::to_string(variant) + ": green | red");
     }
 }
 
 // The transform's matrix: offset x rotation x scale (KHR_texture_transform).
 TEST(Texture, TransformMatrixOrder) {
-    mlt_test::ensure_tmp_dir();
-    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    write_red_green_png();
     MiniGltf g;
     int tex = g.texture("red_green.png");
     int mat = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorTexture":{"index":)" + std::to_string(tex) +
                                   R"(,"extensions":{"KHR_texture_transform":{"offset":[0.1,0.2],"rotation":1.5707963267948966,"scale":[2,3]}}}}})");
-    g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
-    std::string path = mlt_test::tmp_path("textured_matrix.gltf");
-    std::ofstream(path) << g.json();
+    std::string path = facing_quad_scene(g, mat, "textured_matrix.gltf");
     auto ls = mlt_test::load(path, 8, 8);
     ASSERT_EQ(ls.scene.textures.size(), 1u);
     const Texture& t = ls.scene.textures[0];
@@ -261,8 +256,7 @@ TEST(Texture, NormalMapTiltsTheShadingNormal) {
 // over the emitter with the kernels' bilinear, repeat-wrapped lookup. The
 // constant factor alone (what NEE used before) would light blue too.
 TEST(Texture, TexturedEmitterIsSampledWithItsTexture) {
-    mlt_test::ensure_tmp_dir();
-    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    write_red_green_png();
     MiniGltf g;
     int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 1, "red_green.png");
     int patch = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.5,0.5,1],"metallicFactor":0,"roughnessFactor":1},
