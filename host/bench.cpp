@@ -72,9 +72,16 @@ std::vector<RayBatch> make_rays(const Scene& s, const EmbreeScene& ref, size_t n
         if (!s.lights.empty()) {
             const Light& l = s.lights[std::min(s.lights.size() - 1, (size_t)(U(rng) * s.lights.size()))];
             float a = std::sqrt(U(rng)), b = U(rng);
-            for (int k = 0; k < 3; ++k)
-                q[k] = l.type == LIGHT_AREA ? (&l.p0.x)[k] * (1 - a) + (&l.p1.x)[k] * a * (1 - b) + (&l.p2.x)[k] * a * b
-                                            : (&l.p0.x)[k];
+            if (l.type == LIGHT_AREA || l.type == LIGHT_POINT || l.type == LIGHT_SPOT) {
+                for (int k = 0; k < 3; ++k)
+                    q[k] = l.type == LIGHT_AREA ? (&l.p0.x)[k] * (1 - a) + (&l.p1.x)[k] * a * (1 - b) + (&l.p2.x)[k] * a * b
+                                                : (&l.p0.x)[k];
+            } else {
+                // Lights at infinity (directional, environment): a random direction, one scene diameter long.
+                float z = 1 - 2 * U(rng), phi = 6.2831853f * U(rng), r = std::sqrt(std::max(0.0f, 1 - z * z));
+                float w[3] = {r * std::cos(phi), r * std::sin(phi), z};
+                for (int k = 0; k < 3; ++k) q[k] = p[k] + 2 * s.radius() * w[k];
+            }
         } else {
             for (int k = 0; k < 3; ++k) q[k] = s.bounds.lo[k] + (s.bounds.hi[k] - s.bounds.lo[k]) * U(rng);
         }
