@@ -33,16 +33,21 @@ add_custom_command(
   DEPENDS ${MLT_KERNEL_FILES} ${CMAKE_SOURCE_DIR}/cmake/embed_kernels.cmake
   COMMENT "Embedding OpenCL kernels")
 
-file(GLOB MLT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
-list(REMOVE_ITEM MLT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/host/cli.cpp)
+# host/: app/ (the mlt command, bench), scene/ (glTF, lights, environment, BVH),
+# device/ (OpenCL devices, programs, the scene's buffers), film/ (film, image
+# output, error metrics), integrators/ (pt, pssmlt, pmc and the chain pipeline).
+file(GLOB_RECURSE MLT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
+list(REMOVE_ITEM MLT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/host/app/cli.cpp)
 add_library(mlt_lib STATIC ${MLT_LIB_SOURCES} ${MLT_EMBEDDED})
-target_include_directories(mlt_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/kernels)
+target_include_directories(mlt_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/app
+                           ${CMAKE_SOURCE_DIR}/host/scene ${CMAKE_SOURCE_DIR}/host/device ${CMAKE_SOURCE_DIR}/host/film
+                           ${CMAKE_SOURCE_DIR}/host/integrators ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(mlt_lib PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_compile_definitions(mlt_lib PRIVATE MLT_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(mlt_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO TinyGLTF::TinyGLTF Threads::Threads)
 target_compile_options(mlt_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
 
-add_executable(mlt host/cli.cpp)
+add_executable(mlt host/app/cli.cpp)
 target_link_libraries(mlt PRIVATE mlt_lib)
 target_compile_definitions(mlt PRIVATE MLT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell.gltf")
 

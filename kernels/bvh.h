@@ -9,7 +9,7 @@
  * edge; a fused multiply-add would break that, so no contraction here. */
 #pragma OPENCL FP_CONTRACT OFF
 
-#define BVH_STACK 96  /* 3 pushes per level of a tree at most 30 deep (host/bvh.cpp) */
+#define BVH_STACK 96  /* 3 pushes per level of a tree at most 30 deep (host/scene/bvh.cpp) */
 
 typedef struct {
     float3 o, d, inv_d;

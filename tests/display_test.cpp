@@ -1,4 +1,4 @@
-// display_test.cpp: exposure and tone curves of 8-bit outputs (host/display.h).
+// display_test.cpp: exposure and tone curves of 8-bit outputs (host/film/display.h).
 #include <gtest/gtest.h>
 
 #include <cmath>

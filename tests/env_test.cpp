@@ -1,4 +1,4 @@
-// env_test.cpp: the environment light (kernels/shared/env.h, host/environment.cpp).
+// env_test.cpp: the environment light (kernels/shared/env.h, host/scene/environment.cpp).
 //
 // Host, through the same code the kernels run: the map coordinates round-trip,
 // the map's solid-angle pdf integrates to 1, and sampling follows it

@@ -13,9 +13,9 @@ done
 out="$root/build/fuzz"
 mkdir -p "$out/corpus" "$out/artifacts"
 clang++ -std=c++17 -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-  -DCL_TARGET_OPENCL_VERSION=120 -I"$root/host" -I"$root/kernels" \
-  "$root/tools/fuzz/gltf_fuzz.cpp" "$root/host/gltf_load.cpp" "$root/host/gltf_materials.cpp" \
-  "$root/host/lights.cpp" "$root/host/error.cpp" -ltinygltf -o "$out/gltf_fuzz"
+  -DCL_TARGET_OPENCL_VERSION=120 -I"$root/host" -I"$root/host/scene" -I"$root/kernels" \
+  "$root/tools/fuzz/gltf_fuzz.cpp" "$root/host/scene/gltf_load.cpp" "$root/host/scene/gltf_materials.cpp" \
+  "$root/host/scene/lights.cpp" "$root/host/error.cpp" -ltinygltf -o "$out/gltf_fuzz"
 # Seeds: the committed scenes and the loader tests' regression inputs.
 cp "$root"/scenes/*.gltf "$out/corpus/" 2>/dev/null || true
 cp "$root"/tests/data/fuzz/* "$out/corpus/" 2>/dev/null || true

@@ -1,6 +1,6 @@
 /* types.h: every struct that crosses the host/device line, defined once.
  * Only 4-byte scalars and float4; explicit padding; the host static_asserts the
- * layout (host/layout.cpp) and a probe kernel (kernels/probe.cl) reports the
+ * layout (tests/layout_test.cpp) and a probe kernel (kernels/probe.cl) reports the
  * device's view so a test can compare both. */
 #ifndef MLT_TYPES_H
 #define MLT_TYPES_H

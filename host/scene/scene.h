@@ -3,7 +3,7 @@
 #include <string>
 #include <vector>
 
-#include "../kernels/shared/types.h"
+#include "shared/types.h"
 
 namespace mlt {
 
