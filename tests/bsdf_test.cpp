@@ -1,4 +1,4 @@
-// BSDF sampling on the device (kernels/bsdf_test.cl) against the pdf that the
+// BSDF sampling on the device (kernels/tests/bsdf_test.cl) against the pdf that the
 // same shared header computes on the host: chi-square goodness of fit per lobe
 // configuration, and pdf/eval consistency of every sample.
 #include <algorithm>
@@ -43,7 +43,7 @@ float3 wo_from_cos(float c) {
 // Device samples: out[2i] = (wi, pdf), out[2i+1] = (weight, is_delta + 2*valid).
 std::vector<float4> device_samples(const BsdfParams& p, float3 wo, int n, unsigned seed) {
     Device& dev = mlt_test::device();
-    Program& prog = dev.program("bsdf_test.cl", "-DHAS_TRANSMISSION");
+    Program& prog = dev.program("tests/bsdf_test.cl", "-DHAS_TRANSMISSION");
     cl_kernel k = prog.kernel("bsdf_sample_test");
     float prm[16] = {p.base.x, p.base.y, p.base.z, p.spec_color.x, p.spec_color.y, p.spec_color.z, p.metallic, p.alpha,
                      p.specular, p.ior, p.transmission, (float)p.thin, (float)p.delta, 0, 0, 0};

@@ -1,5 +1,5 @@
 // Kernel-level tests of the chain stages with analytic targets read through the
-// real lazy sampler (kernels/mh_test.cl): the Gaussian small step, composition
+// real lazy sampler (kernels/tests/mh_test.cl): the Gaussian small step, composition
 // of pending steps, restoration on rejection, mixture selection, the
 // Metropolis-Hastings acceptance, lazy chains against their targets; the
 // fused launch against the four stage kernels on a real scene; the host's PMC
@@ -23,7 +23,7 @@ const uint KEY0 = 7, KEY1 = 11;
 
 struct Stages {
     Device& dev = mlt_test::device();
-    Program& prog = dev.program("mh_test.cl", "");
+    Program& prog = dev.program("tests/mh_test.cl", "");
     int n, dims;
     MutationParams p{};
     Buffer params, u, stamp, bu, bstamp, chains, proposals, records, stats, u0;

@@ -26,7 +26,7 @@ static_assert(sizeof(KindStats) == 32, "KindStats");
 
 TEST(Layout, HostMatchesDevice) {
     Device& dev = mlt_test::device();
-    Program& p = dev.program("probe.cl", "");
+    Program& p = dev.program("tests/probe.cl", "");
     cl_kernel k = p.kernel("probe");
     Buffer out = dev.alloc(PROBE_COUNT * sizeof(int), nullptr, "probe");
     set_arg(k, 0, out);

@@ -8,10 +8,10 @@ using namespace mlt;
 TEST(Programs, EveryVariantBuilds) {
     Device& dev = mlt_test::device();
     std::vector<std::pair<std::string, std::string>> variants = {
-        {"probe.cl", ""}, {"trace.cl", ""}, {"bsdf_test.cl", "-DHAS_TRANSMISSION"}, {"pt.cl", Features::all().defines()}};
+        {"tests/probe.cl", ""}, {"tests/trace.cl", ""}, {"tests/bsdf_test.cl", "-DHAS_TRANSMISSION"}, {"integrators/pt.cl", Features::all().defines()}};
     for (const char* s : {"cornell.gltf", "caustic.gltf", "door.gltf", "furnace.gltf"}) {
         auto ls = mlt_test::load(mlt_test::scene_path(s), 8, 8);
-        variants.push_back({"pt.cl", program_defines(ls.scene, false)});
+        variants.push_back({"integrators/pt.cl", program_defines(ls.scene, false)});
     }
     for (const auto& v : variants) {
         BuildStats bs;
@@ -23,11 +23,11 @@ TEST(Programs, EveryVariantBuilds) {
 TEST(Programs, BuildFailureReportsTheLog) {
     Device& dev = mlt_test::device();
     try {
-        dev.program("pt.cl", "-Dmake_scene=123");  // turns a function name into a syntax error
+        dev.program("integrators/pt.cl", "-Dmake_scene=123");  // turns a function name into a syntax error
         FAIL() << "a broken program must not build";
     } catch (const DeviceError& e) {
         std::string m = e.what();
         EXPECT_NE(m.find("failed to build"), std::string::npos) << m;
-        EXPECT_NE(m.find("pt.cl"), std::string::npos) << m;
+        EXPECT_NE(m.find("integrators/pt.cl"), std::string::npos) << m;
     }
 }

@@ -34,7 +34,7 @@ TEST(Rng, PhiloxMatchesRandom123KnownAnswers) {
 
 TEST(Rng, DeviceComputesTheHostsNumbers) {
     Device& dev = mlt_test::device();
-    Program& prog = dev.program("mh_test.cl", "");
+    Program& prog = dev.program("tests/mh_test.cl", "");
     const int n = 1 << 14;
     Buffer out = dev.alloc((size_t)n * 4 * sizeof(cl_uint), nullptr, "lanes");
     cl_kernel k = prog.kernel("rng_lanes");

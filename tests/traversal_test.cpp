@@ -32,7 +32,7 @@ std::vector<float4> random_rays(const Scene& s, size_t n, unsigned seed, bool fi
 
 std::vector<float4> trace_on_device(const FlatBvh& bvh, const std::vector<float4>& rays, bool any_hit, double* secs) {
     Device& dev = mlt_test::device();
-    Program& p = dev.program("trace.cl", "");
+    Program& p = dev.program("tests/trace.cl", "");
     cl_kernel k = p.kernel("trace");
     int n = (int)rays.size() / 2;
     Buffer nodes = dev.alloc(bvh.nodes.size() * sizeof(BvhNode), bvh.nodes.data(), "nodes", CL_MEM_READ_ONLY);

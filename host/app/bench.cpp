@@ -184,7 +184,7 @@ double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bo
     Film film(s.camera.width, s.camera.height);
     RenderContext ctx{s, bvh, st, {&dev}, {}};
     BuildStats bs;
-    dev.program("pt.cl", program_defines(s, generic), &bs);  // built (or loaded) before the clock starts
+    dev.program("integrators/pt.cl", program_defines(s, generic), &bs);  // built (or loaded) before the clock starts
     *build_secs = bs.seconds;
     // One untimed pass first: PoCL compiles the work-group function at the first launch.
     RenderSettings warm = st;
@@ -292,17 +292,17 @@ int run_bench(const BenchSettings& b) {
             std::snprintf(nonce, sizeof nonce, " -DMLT_BENCH_NONCE=%u", (unsigned)std::random_device{}());
             BuildStats cold, cached, gen_cold;
             Device dev_cold(infos[di]);
-            dev_cold.program("pt.cl", program_defines(s, false) + nonce, &cold);
+            dev_cold.program("integrators/pt.cl", program_defines(s, false) + nonce, &cold);
             Device dev_cached(infos[di]);
-            dev_cached.program("pt.cl", program_defines(s, false) + nonce, &cached);
+            dev_cached.program("integrators/pt.cl", program_defines(s, false) + nonce, &cached);
             Device dev_gen(infos[di]);
-            dev_gen.program("pt.cl", program_defines(s, true) + nonce, &gen_cold);
+            dev_gen.program("integrators/pt.cl", program_defines(s, true) + nonce, &gen_cold);
             std::printf("program pt.cl: cold %.2f s, from cache %.3f s%s; generic (all features) cold %.2f s\n",
                         cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
 
             const size_t nrays = 1 << 20;
             auto batches = make_rays(s, ref, nrays);
-            Program& tp = dev.program("trace.cl", "");
+            Program& tp = dev.program("tests/trace.cl", "");
             std::printf("%-22s %14s %14s %14s %8s\n", "rays", "ours", "embree 1", "embree 1M", "ours/1");
             std::ostringstream rj;
             for (size_t i = 0; i < batches.size(); ++i) {

@@ -135,7 +135,7 @@ ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh
                              BuildStats* build)
     : dev_(dev),
       gs_(dev, scene, bvh, make_scene_info(scene, bvh, st.max_depth, st.rr_depth, make_filter(st.filter))),
-      prog_(dev.program("chains.cl", program_defines(scene, st.features == "generic"), build)),
+      prog_(dev.program("integrators/chains.cl", program_defines(scene, st.features == "generic"), build)),
       dims_(path_dims(st.max_depth)),
       width_(scene.camera.width),
       height_(scene.camera.height),

@@ -112,7 +112,7 @@ void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
     SceneInfo si = make_scene_info(s, ctx.bvh, ctx.settings.max_depth, ctx.settings.rr_depth, filt);
     GpuScene gs(dev, s, ctx.bvh, si);
     BuildStats bs;
-    Program& prog = dev.program("pt.cl", program_defines(s, ctx.settings.features == "generic"), &bs);
+    Program& prog = dev.program("integrators/pt.cl", program_defines(s, ctx.settings.features == "generic"), &bs);
     {
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.build_seconds = std::max(sh.build_seconds, bs.seconds);

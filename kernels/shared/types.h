@@ -1,6 +1,6 @@
 /* types.h: every struct that crosses the host/device line, defined once.
  * Only 4-byte scalars and float4; explicit padding; the host static_asserts the
- * layout (tests/layout_test.cpp) and a probe kernel (kernels/probe.cl) reports the
+ * layout (tests/layout_test.cpp) and a probe kernel (kernels/tests/probe.cl) reports the
  * device's view so a test can compare both. */
 #ifndef MLT_TYPES_H
 #define MLT_TYPES_H
@@ -130,7 +130,7 @@ typedef struct MLT_ALIGN16 {
 #define DIM_BSDF_V 6
 #define DIM_RR 7
 
-/* ---- Markov chains (kernels/mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
+/* ---- Markov chains (kernels/integrators/: mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
 
 #define MAX_KINDS 8
 #define KIND_LARGE 0            /* kind 0 is always the large step (fresh uniform u) */

@@ -3,8 +3,8 @@
  * seed_target reads: u0 (dimension-major, dims x n), f0; writes: rows, chains (seeded as a large step).
  * evaluate_target reads: params, chains, rows; writes: rows (the lazy proposal), proposals.
  * rng_lanes writes the Philox lanes of counters (i, b, dim, stream) so the host can compare. */
-#include "mutate.cl"
-#include "accept.cl"
+#include "integrators/mutate.cl"
+#include "integrators/accept.cl"
 
 #define TARGET_GAUSSIAN 0   /* N(u0; mu, sigma) */
 #define TARGET_SWITCH 1     /* (1 + u0) (0.2 + v^2), v = u_{1+k}, k = floor(3 u0): which dimension is read depends on the state */
