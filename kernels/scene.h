@@ -257,9 +257,10 @@ static inline int pick_light(const Scene* s, float u) {
     return lo;
 }
 
-/* Sample incident light at p: L is the radiance arriving along wi for area
+/* Sample incident light at p (n: the shading frame's normal, which a uniform
+ * environment samples about): L is the radiance arriving along wi for area
  * lights (pdf in solid angle) or the intensity-derived radiance for delta lights. */
-static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1, float u2, LightSample* ls) {
+static inline int sample_light(const Scene* s, float3 p, float3 n, float u_pick, float u1, float u2, LightSample* ls) {
     if (s->info->num_lights == 0) return 0;
     int li = pick_light(s, u_pick);
     const __global Light* l = s->lights + li;
@@ -267,7 +268,7 @@ static inline int sample_light(const Scene* s, float3 p, float u_pick, float u1,
     ls->at_infinity = 0;
 #ifdef HAS_ENV_LIGHT
     if (l->type == LIGHT_ENV) {
-        float pdf = env_sample(l, s->env, u1, u2, &ls->wi);
+        float pdf = env_sample(l, s->env, n, u1, u2, &ls->wi);
         ls->pdf = l->pmf * pdf;
         ls->dist = INFINITY;
         ls->at_infinity = 1;

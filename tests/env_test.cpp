@@ -95,13 +95,24 @@ TEST(Env, PdfIntegratesToOne) {
         MapLight m = make_map_light(rot);
         // 8 x 8 points per texel: dω = 2 pi^2 sin(theta) du dv cancels the
         // pdf's 1 / sin(theta), so the sum is exact up to rounding.
-        double sum = sphere_quadrature(m, 8, [&](float3 d, int, int) { return env_pdf(&m.light, m.data.data(), d); });
+        double sum = sphere_quadrature(m, 8, [&](float3 d, int, int) { return env_pdf(&m.light, m.data.data(), d, make_float3(0, 1, 0)); });
         EXPECT_NEAR(sum, 1.0, 1e-4) << "rotation " << rot;
     }
-    // A uniform environment: the uniform sphere.
+    // A uniform environment: the cosine about the normal, nothing below it; its
+    // samples report that pdf.
     Light u{};
     u.type = LIGHT_ENV;
-    EXPECT_FLOAT_EQ(env_pdf(&u, nullptr, make_float3(0, 1, 0)), 0.25f / (float)M_PI);
+    float3 n = normalize(make_float3(0.3f, 0.8f, -0.5f));
+    EXPECT_FLOAT_EQ(env_pdf(&u, nullptr, n, n), 1.0f / (float)M_PI);
+    EXPECT_EQ(env_pdf(&u, nullptr, -n, n), 0.0f);
+    double cos_sum = 0;
+    for (int i = 0; i < 1000; ++i) {
+        float3 d;
+        float pdf = env_sample(&u, nullptr, n, (i + 0.5f) / 1000, std::fmod(i * 0.618034f, 1.0f), &d);
+        ASSERT_NEAR(pdf, env_pdf(&u, nullptr, d, n), 1e-5f);
+        cos_sum += dot(d, n);
+    }
+    EXPECT_NEAR(cos_sum / 1000, 2.0 / 3.0, 0.01) << "E[cos] of the cosine distribution";
 }
 
 TEST(Env, SamplingFollowsThePdf) {
@@ -113,13 +124,13 @@ TEST(Env, SamplingFollowsThePdf) {
     int pdf_mismatch = 0;
     for (int i = 0; i < N; ++i) {
         float3 d;
-        float pdf = env_sample(&m.light, m.data.data(), U(rng), U(rng), &d);
+        float pdf = env_sample(&m.light, m.data.data(), make_float3(0, 1, 0), U(rng), U(rng), &d);
         ASSERT_GT(pdf, 0.0f);
         float2 uv = env_coords(d, m.light.p0.x, m.light.p0.y);
         int x = std::min(MAP_W - 1, (int)(uv.x * MAP_W)), y = std::min(MAP_H - 1, (int)(uv.y * MAP_H));
         count[y * MAP_W + x] += 1;
         // The reported pdf is env_pdf's (a direction on a texel edge may round into its neighbour).
-        if (std::fabs(env_pdf(&m.light, m.data.data(), d) / pdf - 1) > 1e-3) ++pdf_mismatch;
+        if (std::fabs(env_pdf(&m.light, m.data.data(), d, make_float3(0, 1, 0)) / pdf - 1) > 1e-3) ++pdf_mismatch;
     }
     EXPECT_LT(pdf_mismatch, N / 1000);
     // Chi-square over texels, those expecting fewer than 5 pooled.

@@ -22,6 +22,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
     float prev_pdf = 0.0f;
     int prev_delta = 1;
     float3 prev_p = o;
+    float3 prev_n = (float3)(0.0f, 0.0f, 1.0f);  /* frame normal at prev_p (read only after a surface) */
     for (int depth = 0;; ++depth) {
         Hit hit;
         ++*rays;
@@ -31,7 +32,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
              * pick of the same direction unless the ray came from a delta lobe. */
             const __global Light* env = scene_env(s);
             if (env) {
-                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d));
+                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d, prev_n));
                 L += beta * env_radiance(env, s->env, d) * w;
             }
 #endif
@@ -66,7 +67,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
 
         /* Next-event estimation. */
         LightSample ls;
-        if (sample_light(s, sf.p, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
+        if (sample_light(s, sf.p, n, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
                          sampler_get(smp, base + DIM_LIGHT_V), &ls)) {
             float3 wi = to_local(ls.wi, t, b, n);
             float3 f = bsdf_eval(&bp, wo, wi);
@@ -105,6 +106,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         prev_pdf = bs.pdf;
         prev_delta = bs.is_delta;
         prev_p = sf.p;
+        prev_n = n;
 
         /* Russian roulette on the throughput, only while it is below one (pbrt-v3
          * §14.5.1): rouletting a throughput of one or more with the 5% floor would

@@ -12,7 +12,12 @@
  *
  * Data (one float buffer, empty for a uniform colour): w x h RGB texels, row
  * major from the top, then the marginal CDF over rows (h + 1 values, 0 .. 1),
- * then one conditional CDF per row (w + 1 values each). */
+ * then one conditional CDF per row (w + 1 values each).
+ *
+ * A uniform colour is sampled by the cosine about the shading frame's normal
+ * n (toward the arriving path on opaque and thin surfaces): for a Lambertian
+ * surface under a uniform sky NEE is then exact up to visibility. Maps ignore
+ * n. Directions below n have pdf 0 there; BSDF sampling covers them (MIS). */
 #ifndef MLT_ENV_H
 #define MLT_ENV_H
 #include "compat.h"
@@ -62,10 +67,10 @@ MLT_FN float3 env_radiance(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* da
     return scale * make_float3(t[0], t[1], t[2]);
 }
 
-/* Solid-angle density with which env_sample picks direction d. */
-MLT_FN float env_pdf(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* data, float3 d) {
+/* Solid-angle density with which env_sample picks direction d at a point of normal n. */
+MLT_FN float env_pdf(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* data, float3 d, float3 n) {
     int w = l->env_width, h = l->env_height;
-    if (w == 0) return 0.25f * MLT_INV_PI;
+    if (w == 0) return fmax(dot(d, n), 0.0f) * MLT_INV_PI;
     float2 uv = env_coords(d, l->p0.x, l->p0.y);
     int x = (int)(uv.x * (float)w), y = (int)(uv.y * (float)h);
     x = x < w ? x : w - 1;
@@ -78,14 +83,15 @@ MLT_FN float env_pdf(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* data, fl
     return p_uv / (2.0f * MLT_PI * MLT_PI * st);
 }
 
-/* Samples a direction; returns its solid-angle pdf (0: no sample). */
-MLT_FN float env_sample(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* data, float u1, float u2, float3* d) {
+/* Samples a direction at a point of normal n; returns its solid-angle pdf (0: no sample). */
+MLT_FN float env_sample(const MLT_GLOBAL Light* l, const MLT_GLOBAL float* data, float3 n, float u1, float u2, float3* d) {
     int w = l->env_width, h = l->env_height;
     if (w == 0) {
-        /* Uniform sphere. */
-        float z = 1.0f - 2.0f * u1, r = safe_sqrt(1.0f - z * z), phi = 2.0f * MLT_PI * u2;
-        *d = make_float3(r * cos(phi), z, r * sin(phi));
-        return 0.25f * MLT_INV_PI;
+        float3 t, b;
+        make_frame(n, &t, &b);
+        float3 c = sample_cosine_hemisphere(u1, u2);
+        *d = from_local(c, t, b, n);
+        return c.z * MLT_INV_PI;
     }
     const MLT_GLOBAL float* m = data + env_marginal_offset(w, h);
     int y = env_find(m, h, u2);
