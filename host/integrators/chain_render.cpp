@@ -38,6 +38,13 @@ void ChainRunShared::set_population(ChainPipeline& cp, int n) {
     population += n;
 }
 
+void ChainRunShared::finish_device(ChainPipeline& cp) {
+    unsigned lr = cp.longest_rejection_run();
+    std::lock_guard<std::mutex> lk(mu);
+    rays += cp.rays();
+    longest_run = std::max(longest_run, lr);
+}
+
 int whole_passes(long long want, size_t npix) {
     long long p = (long long)npix;
     return (int)std::max<long long>(p, (want + p - 1) / p * p);

@@ -39,6 +39,8 @@ struct ChainRunShared {
     std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev, int di);
     // Allocates the population of a pipeline and records its size.
     void set_population(ChainPipeline& cp, int n);
+    // At a device's end: adds its rays and its longest rejection run.
+    void finish_device(ChainPipeline& cp);
     // The common part of the integrators' RenderStats.
     RenderStats stats(const std::string& integrator, const std::string& error) const;
 };

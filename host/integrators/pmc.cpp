@@ -152,10 +152,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
             std::fill(local.begin(), local.end(), 0.0);
             mix.weights = adapt_weights(mix.weights, kinds, st.adapt_rate, st.weight_floor);
         }
-        unsigned lr = cp.longest_rejection_run();
-        std::lock_guard<std::mutex> lk(sh.mu);
-        sh.rays += cp.rays();
-        sh.longest_run = std::max(sh.longest_run, lr);
+        sh.finish_device(cp);
     }, [&] {
         Film f(film.width, film.height, film.filter);
         f.sum = sh.film;

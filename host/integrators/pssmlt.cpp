@@ -129,10 +129,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             if (since(last) > 1.0 || pending + (unsigned long long)n * steps >= max_pending) flush();
         }
         flush();
-        unsigned lr = cp.longest_rejection_run();
-        std::lock_guard<std::mutex> lk(sh.mu);
-        sh.rays += cp.rays();
-        sh.longest_run = std::max(sh.longest_run, lr);
+        sh.finish_device(cp);
     }, [&] {
         Film f(film.width, film.height, film.filter);
         image_of(f);
