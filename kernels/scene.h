@@ -7,6 +7,7 @@
 #include "shared/bsdf.h"
 #include "shared/camera.h"
 #include "shared/env.h"
+#include "shared/texture.h"
 #include "bvh.h"
 
 #define SCENE_PARAMS                                                                     \
@@ -69,9 +70,6 @@ static inline int scene_occluded(const Scene* s, float3 o, float3 d, float tmax)
 
 
 #ifdef HAS_TEXTURES
-static inline float srgb_to_linear(float c) {
-    return c <= 0.04045f ? c * (1.0f / 12.92f) : pow((c + 0.055f) * (1.0f / 1.055f), 2.4f);
-}
 static inline float4 fetch_texel(const Scene* s, const __global Texture* t, int x, int y) {
     uint v = s->texels[t->offset + y * t->width + x];
     float4 c = (float4)((float)(v & 255u), (float)((v >> 8) & 255u), (float)((v >> 16) & 255u),
@@ -83,8 +81,7 @@ static inline float4 fetch_texel(const Scene* s, const __global Texture* t, int 
  * uv1) through its transform. */
 static inline float4 sample_texture(const Scene* s, int index, float2 uv0, float2 uv1) {
     const __global Texture* t = s->textures + index;
-    float2 st = t->xf_u.w > 0.5f ? uv1 : uv0;
-    float2 uv = (float2)(t->xf_u.x * st.x + t->xf_u.y * st.y + t->xf_u.z, t->xf_v.x * st.x + t->xf_v.y * st.y + t->xf_v.z);
+    float2 uv = texture_coords(*t, uv0, uv1);
     float x = (uv.x - floor(uv.x)) * (float)t->width - 0.5f;
     float y = (uv.y - floor(uv.y)) * (float)t->height - 0.5f;
     float fx = floor(x), fy = floor(y);
@@ -117,11 +114,8 @@ static inline int alpha_rejects(const void* scene, const Ray* r, const Hit* h) {
 #ifdef HAS_TEXTURES
     if (m->base_color_tex >= 0) {
         float b0 = 1.0f - h->b1 - h->b2;
-        float2 uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
-                             sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
-        float2 uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * h->b1 + sh->uv1[4] * h->b2,
-                              sh->uv1[1] * b0 + sh->uv1[3] * h->b1 + sh->uv1[5] * h->b2);
-        a *= sample_texture(s, m->base_color_tex, uv, uv1).w;
+        a *= sample_texture(s, m->base_color_tex, triangle_uv(sh->uv, b0, h->b1, h->b2),
+                            triangle_uv(sh->uv1, b0, h->b1, h->b2)).w;
     }
 #endif
     if (mode & MATF_ALPHA_MASK) return a < m->alpha_cutoff;
@@ -160,11 +154,9 @@ static inline Surface surface_at(const Scene* s, const Hit* h, float3 o, float3 
     /* The geometric normal follows the stored normals (glTF outward side). */
     if (dot(ns, sf.ng) < 0.0f) sf.ng = -sf.ng;
     sf.ns = ns;
-    sf.uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * h->b1 + sh->uv[4] * h->b2,
-                     sh->uv[1] * b0 + sh->uv[3] * h->b1 + sh->uv[5] * h->b2);
+    sf.uv = triangle_uv(sh->uv, b0, h->b1, h->b2);
 #ifdef HAS_TEXTURES
-    sf.uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * h->b1 + sh->uv1[4] * h->b2,
-                      sh->uv1[1] * b0 + sh->uv1[3] * h->b1 + sh->uv1[5] * h->b2);
+    sf.uv1 = triangle_uv(sh->uv1, b0, h->b1, h->b2);
 #else
     sf.uv1 = sf.uv;
 #endif
@@ -299,9 +291,8 @@ static inline int sample_light(const Scene* s, float3 p, float3 n, float u_pick,
             const __global Material* m = s->materials + sh->material;
             if (m->emission_tex >= 0) {
                 float b0 = 1.0f - b.x - b.y;
-                float2 uv = (float2)(sh->uv[0] * b0 + sh->uv[2] * b.x + sh->uv[4] * b.y, sh->uv[1] * b0 + sh->uv[3] * b.x + sh->uv[5] * b.y);
-                float2 uv1 = (float2)(sh->uv1[0] * b0 + sh->uv1[2] * b.x + sh->uv1[4] * b.y, sh->uv1[1] * b0 + sh->uv1[3] * b.x + sh->uv1[5] * b.y);
-                ls->L *= sample_texture(s, m->emission_tex, uv, uv1).xyz;
+                ls->L *= sample_texture(s, m->emission_tex, triangle_uv(sh->uv, b0, b.x, b.y),
+                                        triangle_uv(sh->uv1, b0, b.x, b.y)).xyz;
             }
         }
 #endif

@@ -5,6 +5,7 @@
 
 #include "error.h"
 #include "gltf_internal.h"
+#include "shared/texture.h"
 
 namespace mlt {
 
@@ -51,24 +52,22 @@ void add_punctual_light(const tinygltf::Model& m, int li, const Mat4& xf, const 
 static float lum(const float4& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 
 // Mean luminance of texture slot `tex` over triangle `sh` (nearest texels at
-// 25 points): the weight of a textured emitter's pick probability. NEE uses
+// 15 points): the weight of a textured emitter's pick probability. NEE uses
 // this probability exactly, so an estimate is enough.
 static double texture_mean_luminance(const Scene& s, int tex, const TriShade& sh) {
     const Texture& t = s.textures[tex];
-    auto decode = [&](uint32_t v, int sh_bits) {
-        double c = ((v >> sh_bits) & 255u) / 255.0;
-        return t.srgb ? (c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)) : c;
+    auto decode = [&](uint32_t v, int shift) {
+        float c = ((v >> shift) & 255u) / 255.0f;
+        return t.srgb ? srgb_to_linear(c) : c;
     };
     const int n = 5;
     double sum = 0;
     int count = 0;
     for (int i = 0; i < n; ++i)
         for (int j = 0; j < n - i; ++j) {
-            double b1 = (i + 1.0 / 3) / n, b2 = (j + 1.0 / 3) / n, b0 = 1 - b1 - b2;
-            const float* uvs = t.xf_u.w > 0.5f ? sh.uv1 : sh.uv;
-            double su = uvs[0] * b0 + uvs[2] * b1 + uvs[4] * b2, sv = uvs[1] * b0 + uvs[3] * b1 + uvs[5] * b2;
-            double u = t.xf_u.x * su + t.xf_u.y * sv + t.xf_u.z, v = t.xf_v.x * su + t.xf_v.y * sv + t.xf_v.z;
-            int x = (int)std::floor((u - std::floor(u)) * t.width), y = (int)std::floor((v - std::floor(v)) * t.height);
+            float b1 = (i + 1.0f / 3) / n, b2 = (j + 1.0f / 3) / n, b0 = 1 - b1 - b2;
+            float2 uv = texture_coords(t, triangle_uv(sh.uv, b0, b1, b2), triangle_uv(sh.uv1, b0, b1, b2));
+            int x = (int)std::floor((uv.x - std::floor(uv.x)) * t.width), y = (int)std::floor((uv.y - std::floor(uv.y)) * t.height);
             x = std::min(std::max(x, 0), t.width - 1);
             y = std::min(std::max(y, 0), t.height - 1);
             uint32_t px = s.texels[(size_t)t.offset + (size_t)y * t.width + x];
