@@ -11,7 +11,7 @@ namespace mlt {
 struct RenderSettings {
     std::string scene;                 // glTF path
     std::string output = "out.png";
-    std::string integrator = "pt";     // pt | pssmlt | pmc
+    std::string integrator = "pt";     // pt | bdpt | pssmlt | mmlt | pmc
     std::string devices = "0";         // indices or "all"
     std::string filter = "box";        // box | gaussian
     std::string camera;                // glTF camera or node name
@@ -49,6 +49,7 @@ struct RenderSettings {
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
     double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)
     double jump_cap = 16;              // PMC: image-plane jump (pixels) credited at most
+    bool depth_sort = true;            // MMLT: chains sorted by depth (a work-group walks one path length)
 
     bool is_pmc() const { return integrator == "pmc"; }
     double large_step_or_default() const { return large_step >= 0 ? large_step : (is_pmc() ? 0.1 : 0.3); }

@@ -52,7 +52,7 @@ TEST(Degenerate, GeometryAndFactorsRenderFinite) {
             EXPECT_LE(v, 1.0f);
         }
     }
-    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
         RenderSettings st;
         st.integrator = integ;
         st.spp = 32;
@@ -132,7 +132,7 @@ TEST(Degenerate, TinyBrightAndHugeDimLights) {
     ASSERT_TRUE(mlt_test::all_finite(ref));
     double ref_lum = mlt_test::mean_luminance(ref);
     ASSERT_GT(ref_lum, 0);
-    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
         st.integrator = integ;
         st.spp = 512;
         st.seed = 3;
@@ -174,7 +174,7 @@ TEST(Degenerate, NearSpecularFloorEveryIntegrator) {
         auto ref = mlt_test::render_image(ls, st);
         ASSERT_TRUE(mlt_test::all_finite(ref)) << rough;
         double ref_lum = mlt_test::mean_luminance(ref);
-        for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+        for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
             st.integrator = integ;
             st.spp = 512;
             st.seed = 9;

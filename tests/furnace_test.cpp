@@ -25,3 +25,7 @@ TEST(Furnace, PssmltHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scen
 TEST(Furnace, PmcHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "pmc"); }
 
 }  // namespace
+TEST(Furnace, Bdpt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "bdpt"); }
+TEST(Furnace, Mmlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mmlt"); }
+TEST(Furnace, BdptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "bdpt"); }
+TEST(Furnace, MmltHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "mmlt"); }

@@ -69,6 +69,12 @@ public:
     // A KHR_lights_punctual directional light of `intensity` travelling along
     // the node's -z turned by quaternion q.
     void set_directional_light(std::array<float, 4> q, float intensity) { light_rot_ = q; light_ = intensity; }
+    // A point light, or a spot (outer cone > 0, pointing along the node's -Z turned by q).
+    void set_punctual_light(V3 pos, std::array<float, 4> q, float intensity, float spot_outer = 0) {
+        light_pos_ = pos; light_rot_ = q; light_ = intensity;
+        light_type_ = spot_outer > 0 ? "spot" : "point";
+        spot_outer_ = spot_outer;
+    }
     // Writes TEXCOORD_1 = (1 - u, v) of TEXCOORD_0 beside it.
     void set_mirrored_uv1() { uv1_ = true; }
     // Index of the texture reading image `uri` (for add_material_json).
@@ -127,10 +133,16 @@ public:
         j << "{\"asset\":{\"version\":\"2.0\"},\"scene\":0,\"scenes\":[{\"nodes\":[0,1" << (light_ > 0 ? ",2" : "") << "]}],";
         if (light_ > 0)
             j << "\"extensionsUsed\":[\"KHR_lights_punctual\"],\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"type\":"
-                 "\"directional\",\"intensity\":" << light_ << "}]}},";
+                 "\"" << light_type_ << "\",\"intensity\":" << light_
+              << (light_type_ == "spot" ? ",\"spot\":{\"innerConeAngle\":" + std::to_string(0.5 * spot_outer_) +
+                                              ",\"outerConeAngle\":" + std::to_string(spot_outer_) + "}"
+                                        : std::string())
+              << "}]}},";
         j << "\"nodes\":[{\"mesh\":0},{\"camera\":0," << quat(cam_rot_) << ",\"translation\":[" << cam_[0] << "," << cam_[1]
           << "," << cam_[2] << "]}";
-        if (light_ > 0) j << ",{" << quat(light_rot_) << ",\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}}";
+        if (light_ > 0)
+            j << ",{" << quat(light_rot_) << ",\"translation\":[" << light_pos_[0] << "," << light_pos_[1] << ","
+              << light_pos_[2] << "],\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}}";
         j << "],\"cameras\":[";
         if (ortho_ > 0)
             j << "{\"type\":\"orthographic\",\"orthographic\":{\"xmag\":" << ortho_ << ",\"ymag\":" << ortho_
@@ -168,6 +180,9 @@ private:
     float ortho_ = 0;
     std::array<float, 4> cam_rot_{0, 0, 0, 1}, light_rot_{0, 0, 0, 1};
     float light_ = 0;
+    std::string light_type_ = "directional";
+    V3 light_pos_{0, 0, 0};
+    float spot_outer_ = 0;
 
     int texture_index(const std::string& uri) {
         for (size_t i = 0; i < images_.size(); ++i)

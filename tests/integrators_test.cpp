@@ -181,12 +181,12 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     std::vector<double> ref_blocks = cells_of(ref_img, w, h, BLOCK), var_blocks = ref_variance(ref_var_img, w, h, BLOCK);
     double ref_mean = mlt_test::mean_luminance(ref_img), ref_mean_var = 0;
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);
-    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
         st.integrator = integ;
         Runs x = render_runs(ls, st, w, h);
         double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));
         double t_mean = (x.image_mean - ref_mean) / std::sqrt(own + ref_mean_var);
-        Verdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, std::string(integ) != "pssmlt");
+        Verdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, std::string(integ) != "pssmlt" && std::string(integ) != "mmlt");
         std::printf("[%s %s] mean %+.2f%% of the reference (t %.2f, %.0f uniform spp per run); %zu blocks: sum t^2 "
                     "%.1f (p %.3g), max |t| %.2f (p %.3g)\n",
                     c.name, integ, 100 * (x.image_mean / ref_mean - 1), t_mean, x.uniform_spp, ref_blocks.size(), v.sum_t2,

@@ -17,7 +17,9 @@ static_assert(sizeof(SceneInfo) == 144, "SceneInfo");
 static_assert(offsetof(TriShade, material) == 72, "TriShade.material");
 static_assert(offsetof(Light, type) == 80, "Light.type");
 static_assert(sizeof(MutationParams) == 128, "MutationParams");
-static_assert(sizeof(ChainState) == 80, "ChainState");
+static_assert(sizeof(ChainState) == 96, "ChainState");
+static_assert(offsetof(ChainState, depth) == 80, "ChainState.depth");
+static_assert(sizeof(LightVertex) == 128, "LightVertex");
 static_assert(offsetof(ChainState, clock_lo) == 48, "ChainState.clock_lo");
 static_assert(offsetof(MutationParams, key0) == 120, "MutationParams.key0");
 static_assert(sizeof(Proposal) == 32, "Proposal");
@@ -43,7 +45,8 @@ TEST(Layout, HostMatchesDevice) {
         (int)sizeof(Camera), (int)offsetof(Camera, tan_half_fov_y), (int)offsetof(Camera, height),
         (int)sizeof(SceneInfo), (int)offsetof(SceneInfo, num_lights), (int)offsetof(SceneInfo, filter_norm),
         (int)sizeof(MutationParams), (int)offsetof(MutationParams, num_kinds), (int)offsetof(MutationParams, key0),
-        (int)sizeof(ChainState), (int)offsetof(ChainState, clock_lo), (int)sizeof(Proposal), (int)sizeof(SplatRecord), (int)sizeof(KindStats)};
+        (int)sizeof(ChainState), (int)offsetof(ChainState, clock_lo), (int)sizeof(Proposal), (int)sizeof(SplatRecord), (int)sizeof(KindStats),
+        (int)offsetof(ChainState, depth), (int)sizeof(LightVertex), (int)offsetof(LightVertex, flags)};
     ASSERT_EQ(h.size(), (size_t)PROBE_COUNT);
     for (int i = 0; i < PROBE_COUNT; ++i) EXPECT_EQ(h[i], d[i]) << "probe entry " << i;
 }

@@ -12,7 +12,7 @@ using namespace mlt;
 
 namespace {
 
-const char* kIntegrators[] = {"pt", "pssmlt", "pmc"};
+const char* kIntegrators[] = {"pt", "bdpt", "pssmlt", "mmlt", "pmc"};
 
 // A closed white furnace at 1e-4 and 1e5 units and 1e6 away from the origin:
 // the ray offsets (integer ulps along the normal) must avoid self-intersection
@@ -66,7 +66,7 @@ TEST(Stress, NoLightCarryingPathIsABlackImageAndAWarning) {
     std::string gen = "python3 " + std::string(MLT_SOURCE_DIR) +
                       "/tools/make_scenes.py --furnace-emission 0 --furnace-light-outside --out " + scene + " > /dev/null";
     ASSERT_EQ(std::system(gen.c_str()), 0);
-    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
         int rc = 0;
         std::string img = mlt_test::tmp_path(std::string("dark_") + integ + ".exr");
         std::remove(img.c_str());

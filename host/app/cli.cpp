@@ -46,7 +46,8 @@ static const char* kUsage =
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
     "  --exposure EV         8-bit outputs: scale by 2^EV before the tone curve [0]\n"
     "  --tonemap NAME        8-bit outputs: clamp, aces (Narkowicz's fit) or agx [clamp]; linear outputs are untouched\n"
-    "  --integrator NAME     pt (path tracer), pssmlt (Kelemen PSSMLT) or pmc (PMC-ERPT) [pt]\n"
+    "  --integrator NAME     pt (path tracer), bdpt (bidirectional path tracer), pssmlt (Kelemen PSSMLT),\n"
+    "                        mmlt (multiplexed MLT over bidirectional paths) or pmc (PMC-ERPT) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
@@ -69,10 +70,12 @@ static const char* kUsage =
     "  --log-every S         seconds between error-log rows [1]\n"
     "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
     "\n"
-    "Markov-chain options (pssmlt, pmc):\n"
+    "Markov-chain options (pssmlt, mmlt, pmc):\n"
     "  --chains N            population size [pssmlt: expected mutations / 50000, at least compute units x\n"
     "                        work-group x 8 (CPU) or 16 (GPU), at most 1/4 of device memory; pmc: that least number]\n"
-    "  --bootstrap N         pssmlt bootstrap samples for b and the chain starts [100 per chain, whole pixel passes]\n"
+    "  --bootstrap N         pssmlt, mmlt: bootstrap samples for b and the chain starts [100 per chain, mmlt at\n"
+    "                        least 2000 per depth; whole pixel passes]\n"
+    "  --no-depth-sort       mmlt: leave the chains in resampling order instead of sorted by path depth\n"
     "  --large-step P        large-step probability (pssmlt) or weight (pmc) [pssmlt 0.3 (Kelemen 2002), pmc 0.1]\n"
     "  --small-steps LIST    Gaussian small steps: standard deviations on [0,1), each a number or 1/N, or none\n"
     "                        [pssmlt 1/1024,1/128,1/16; pmc 1/1024,1/128]\n"
@@ -202,6 +205,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--exposure") st.display.exposure_ev = parse_number(a, next(), -64, 64);
         else if (a == "--tonemap") st.display.tonemap = next();
         else if (a == "--quiet") st.progress = false;
+        else if (a == "--no-depth-sort") st.depth_sort = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
         else if (st.scene.empty()) st.scene = a;
@@ -226,8 +230,9 @@ static Prepared prepare(const RenderSettings& st) {
     make_filter(st.filter);
     check_image_format(st.output);
     check_display(st.display);
-    if (st.integrator != "pt" && st.integrator != "pssmlt" && st.integrator != "pmc")
-        throw InputError("--integrator '" + st.integrator + "': expected pt, pssmlt or pmc");
+    if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
+        st.integrator != "pmc")
+        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt or pmc");
     LoadOptions lo;
     lo.camera_name = st.camera;
     lo.width = st.width;

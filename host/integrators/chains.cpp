@@ -131,12 +131,18 @@ size_t ChainPipeline::bytes_per_chain(int dims) {
 
 static int path_dims(int max_depth) { return CAMERA_DIMS + PATH_DIMS * std::max(0, max_depth); }
 
+static std::string chain_defines(const Scene& scene, const RenderSettings& st) {
+    std::string d = program_defines(scene, st.features == "generic");
+    if (st.integrator == "mmlt") d += " -DMMLT -DMMLT_DEPTHS=" + std::to_string(std::max(0, st.max_depth) + 1);
+    return d;
+}
+
 ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh, const RenderSettings& st, RngKey key,
                              BuildStats* build)
     : dev_(dev),
       gs_(dev, scene, bvh, make_scene_info(scene, bvh, st.max_depth, st.rr_depth, make_filter(st.filter))),
-      prog_(dev.program("integrators/chains.cl", program_defines(scene, st.features == "generic"), build)),
-      dims_(path_dims(st.max_depth)),
+      prog_(dev.program("integrators/chains.cl", chain_defines(scene, st), build)),
+      dims_(st.integrator == "mmlt" ? bd_dims(std::max(0, st.max_depth)) : path_dims(st.max_depth)),
       width_(scene.camera.width),
       height_(scene.camera.height),
       npix_((size_t)scene.camera.width * scene.camera.height),
@@ -149,6 +155,34 @@ ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh
     dev.fill_zero(film_);
     dev.fill_zero(ray_count_);
     bytes_ = npix_ * 3 * sizeof(float) + gs_.bytes;
+    if (st.integrator == "mmlt") {
+        mmlt_ = true;
+        depths_ = std::max(0, st.max_depth) + 1;
+        std::vector<float> ones(depths_, 1.0f);
+        depth_weight_ = dev.alloc(depths_ * sizeof(float), ones.data(), "MMLT depth weights");
+        depth_f_ = dev.alloc(depths_ * sizeof(float), nullptr, "MMLT depth sums");
+        depth_n_ = dev.alloc(depths_ * sizeof(cl_uint), nullptr, "MMLT depth counts");
+        dev.fill_zero(depth_f_);
+        dev.fill_zero(depth_n_);
+    }
+}
+
+void ChainPipeline::set_depth_weights(const std::vector<float>& w) {
+    MLT_CHECK(mmlt_ && (int)w.size() == depths_, "depth weights");
+    dev_.write(depth_weight_, w.data(), w.size() * sizeof(float));
+}
+
+void ChainPipeline::flush_depths(std::vector<double>& sum_f, std::vector<double>& count) {
+    MLT_CHECK(mmlt_, "depth statistics");
+    std::vector<float> f(depths_);
+    std::vector<cl_uint> n(depths_);
+    dev_.read(depth_f_, f.data(), f.size() * sizeof(float));
+    dev_.read(depth_n_, n.data(), n.size() * sizeof(cl_uint));
+    dev_.fill_zero(depth_f_);
+    dev_.fill_zero(depth_n_);
+    sum_f.resize(depths_, 0.0);
+    count.resize(depths_, 0.0);
+    for (int d = 0; d < depths_; ++d) { sum_f[d] += f[d]; count[d] += n[d]; }
 }
 
 void ChainPipeline::set_population(int n_chains) {
@@ -192,7 +226,8 @@ cl_uint ChainPipeline::bind_rows(cl_kernel k, cl_uint i) {
     return i;
 }
 
-std::vector<float> ChainPipeline::bootstrap(unsigned gen, unsigned first, int n) {
+std::vector<float> ChainPipeline::bootstrap(unsigned gen, unsigned first, int n, int depth) {
+    MLT_CHECK(depth < 0 || (mmlt_ && depth < depths_), "bootstrap depth");
     std::vector<float> f(n);
     cl_kernel k = prog_.kernel("bootstrap");
     const int chunk = 1 << 18;  // keeps the 32-bit ray counter and the buffer small
@@ -208,6 +243,7 @@ std::vector<float> ChainPipeline::bootstrap(unsigned gen, unsigned first, int n)
         set_arg(k, i++, (cl_uint)gen);
         set_arg(k, i++, (cl_uint)(first + off));
         set_arg(k, i++, (cl_int)m);
+        set_arg(k, i++, (cl_int)depth);
         set_arg(k, i++, f_out_);
         set_arg(k, i++, ray_count_);
         dev_.run(k, m);
@@ -259,6 +295,11 @@ void ChainPipeline::run(int n, int steps, float scale) {
     set_arg(k, i++, (cl_int)n);
     set_arg(k, i++, (cl_int)steps);
     set_arg(k, i++, scale);
+    if (mmlt_) {
+        set_arg(k, i++, depth_weight_);
+        set_arg(k, i++, depth_f_);
+        set_arg(k, i++, depth_n_);
+    }
     dev_.run(k, n);
 }
 

@@ -67,8 +67,10 @@ public:
     size_t work_group();
     int dims() const { return dims_; }
 
-    // F of seed samples [first, first + n) of generation gen (film stratified). Adds to rays().
-    std::vector<float> bootstrap(unsigned gen, unsigned first, int n);
+    // F of seed samples [first, first + n) of generation gen (film stratified);
+    // with depth >= 0 (MMLT), of samples first .. first + n - 1 of that depth,
+    // seed indices depth + depths() x k. Adds to rays().
+    std::vector<float> bootstrap(unsigned gen, unsigned first, int n, int depth = -1);
     // Starts chain i at seed sample seed_index[i] of generation gen (i < n <= chains()).
     void seed(const std::vector<unsigned>& seed_index, unsigned gen);
     void set_mixture(const MutationMixture& m);
@@ -89,6 +91,15 @@ public:
     std::vector<ChainState> states();
     std::vector<float> values();   // the primary sample rows, dimension-major
 
+    // MMLT (st.integrator == "mmlt"): the program is built with -DMMLT, rows
+    // hold bidirectional samples (bd_dims), seed sample j has depth
+    // j mod (max depth + 1), and chains of depth d splat with weight[d].
+    bool mmlt() const { return mmlt_; }
+    int depths() const { return depths_; }
+    void set_depth_weights(const std::vector<float>& w);
+    // Adds the large steps' F sums and counts per depth since the last call (then zeroes them).
+    void flush_depths(std::vector<double>& sum_f, std::vector<double>& count);
+
 private:
     Device& dev_;
     GpuScene gs_;
@@ -100,6 +111,9 @@ private:
     unsigned long long rays_ = 0;
     Buffer u_, stamp_, bu_, bstamp_, states_, proposals_, records_, stats_, params_, film_, ray_count_, f_out_, seed_idx_;
     int f_out_cap_ = 0;
+    bool mmlt_ = false;
+    int depths_ = 0;
+    Buffer depth_weight_, depth_f_, depth_n_;
     int num_kinds_ = 1;
     void read_rays();
     cl_uint bind_rows(cl_kernel k, cl_uint i);

@@ -68,7 +68,7 @@ void print_progress(double f, double secs) {
 std::string RenderStats::summary() const {
     char buf[512];
     double s = seconds > 0 ? seconds : 1e-9;
-    const char* unit = integrator == "pt" ? "samples" : "mutations";
+    const char* unit = integrator == "pt" || integrator == "bdpt" ? "samples" : "mutations";
     std::snprintf(buf, sizeof buf, "%s: %.2f s, %llu %s (%.3g %s/s), %llu rays (%.3g rays/s), program %.2f s%s%s",
                   integrator.c_str(), seconds, samples, unit, samples / s, unit, rays, rays / s, build_seconds,
                   build_cached ? " (cached)" : "", interrupted ? ", interrupted" : "");
@@ -91,7 +91,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-struct PtShared {
+struct SampleShared {
     std::mutex mu;
     Film* film;
     std::atomic<unsigned long long> next_sample{0};
@@ -103,25 +103,30 @@ struct PtShared {
     RenderClock clock;
     double build_seconds = 0;
     bool build_cached = true;
+    size_t scratch_bytes = 0;       // device scratch per device (bdpt's light vertices)
     std::string error;
 };
 
-void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
+void sample_device_loop(RenderContext& ctx, Device& dev, SampleShared& sh, const SampleIntegrator& integ) {
     const Scene& s = ctx.scene;
     FilterSpec filt = make_filter(ctx.settings.filter);
     SceneInfo si = make_scene_info(s, ctx.bvh, ctx.settings.max_depth, ctx.settings.rr_depth, filt);
     GpuScene gs(dev, s, ctx.bvh, si);
     BuildStats bs;
-    Program& prog = dev.program("integrators/pt.cl", program_defines(s, ctx.settings.features == "generic"), &bs);
+    Program& prog = dev.program(integ.program, program_defines(s, ctx.settings.features == "generic"), &bs);
     {
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
         sh.build_cached &= bs.from_cache;
     }
-    cl_kernel k = prog.kernel("pt");
     size_t npix = (size_t)s.camera.width * s.camera.height;
     Buffer film = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
     Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
+    SamplePass pass = integ.make(dev, gs, prog, film, rays);
+    {
+        std::lock_guard<std::mutex> lk(sh.mu);
+        sh.scratch_bytes = std::max(sh.scratch_bytes, pass.scratch_bytes);
+    }
     std::vector<float> host(npix * 3);
     sh.clock.start();
     unsigned pending = 0;         // samples in the device film not yet merged
@@ -159,30 +164,24 @@ void pt_device_loop(RenderContext& ctx, Device& dev, PtShared& sh) {
         unsigned long long first = sh.next_sample.fetch_add(spp_pass);
         if (sh.target && first >= sh.target) break;
         unsigned n = sh.target ? (unsigned)std::min<unsigned long long>(spp_pass, sh.target - first) : spp_pass;
-        cl_uint i = gs.bind(k, 0);
-        set_arg(k, i++, film);
-        set_arg(k, i++, rays);
-        set_arg(k, i++, (cl_uint)ctx.settings.seed);
-        set_arg(k, i++, (cl_uint)first);
-        set_arg(k, i++, (cl_uint)n);
         auto t0 = Clock::now();
-        dev.run(k, npix);
+        pass.run((unsigned)first, n);
         dev.finish();
         double dt = since(t0);
         pending += n;
         // Aim for passes of ~0.25 s so stop requests and the time limit are honoured promptly;
-        // the 32-bit ray counter bounds a pass too.
-        if (dt < 0.1 && spp_pass < 64) spp_pass *= 2;
+        // the 32-bit ray counter bounds a flush (max_pending samples per pixel).
+        if (dt < 0.1 && spp_pass < 64 && spp_pass < integ.max_pending) spp_pass *= 2;
         else if (dt > 0.5 && spp_pass > 1) spp_pass /= 2;
-        if (since(last_flush) > 1.0 || pending > 200) flush();
+        if (since(last_flush) > 1.0 || pending + spp_pass > integ.max_pending) flush();
     }
     flush();
 }
 
 }  // namespace
 
-RenderStats render_pt(RenderContext& ctx, Film& film) {
-    PtShared sh;
+RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrator& integ) {
+    SampleShared sh;
     sh.film = &film;
     const auto& st = ctx.settings;
     sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 ? 0ull : 16ull);
@@ -193,7 +192,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     for (size_t d = 0; d < ctx.devices.size(); ++d) {
         threads.emplace_back([&, d] {
             try {
-                pt_device_loop(ctx, *ctx.devices[d], sh);
+                sample_device_loop(ctx, *ctx.devices[d], sh, integ);
             } catch (const std::exception& e) {
                 errors[d] = e.what();
                 sh.stop = true;
@@ -220,7 +219,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     for (auto& t : threads) t.join();
     if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot, true);
     RenderStats rs;
-    rs.integrator = "pt";
+    rs.integrator = integ.name;
     rs.seconds = sh.clock.elapsed();
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
     rs.uniform_samples = (double)rs.samples;
@@ -233,8 +232,31 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     film.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;
     std::ostringstream o;
     o << "  \"spp\": " << sh.done_samples.load() << ",\n  \"devices\": " << ctx.devices.size();
+    if (sh.scratch_bytes) o << ",\n  \"scratch_bytes\": " << sh.scratch_bytes;
     rs.extra_json = o.str();
     return rs;
+}
+
+RenderStats render_pt(RenderContext& ctx, Film& film) {
+    SampleIntegrator pt;
+    pt.name = "pt";
+    pt.program = "integrators/pt.cl";
+    pt.make = [&](Device& dev, const GpuScene& gs, Program& prog, Buffer& film_buf, Buffer& rays) {
+        cl_kernel k = prog.kernel("pt");
+        size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
+        SamplePass p;
+        p.run = [&dev, &gs, &film_buf, &rays, k, npix, seed = ctx.settings.seed](unsigned first, unsigned n) {
+            cl_uint i = gs.bind(k, 0);
+            set_arg(k, i++, film_buf);
+            set_arg(k, i++, rays);
+            set_arg(k, i++, (cl_uint)seed);
+            set_arg(k, i++, (cl_uint)first);
+            set_arg(k, i++, (cl_uint)n);
+            dev.run(k, npix);
+        };
+        return p;
+    };
+    return render_samples(ctx, film, pt);
 }
 
 RenderStats render(RenderContext& ctx, Film& film) {
@@ -243,7 +265,9 @@ RenderStats render(RenderContext& ctx, Film& film) {
     if (i == "pt") return render_pt(ctx, film);
     if (i == "pssmlt") return render_pssmlt(ctx, film);
     if (i == "pmc") return render_pmc(ctx, film);
-    throw InputError("--integrator '" + i + "': expected pt, pssmlt or pmc");
+    if (i == "bdpt") return render_bdpt(ctx, film);
+    if (i == "mmlt") return render_mmlt(ctx, film);
+    throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt or pmc");
 }
 
 }  // namespace mlt

@@ -65,7 +65,25 @@ struct RenderContext {
     ErrorLog* log = nullptr;   // error against time, if a reference was given
 };
 
+// An integrator of independent samples per pixel (pt, bdpt): its program and
+// how it launches n samples per pixel starting at sample index `first` into
+// the device film (W x H x 3 floats, normalised by samples per pixel) and
+// ray counter. The loop around it (render_samples) is shared.
+struct GpuScene;
+struct SamplePass {
+    std::function<void(unsigned first, unsigned n)> run;
+    size_t scratch_bytes = 0;          // device memory beyond the scene and the film
+};
+struct SampleIntegrator {
+    std::string name, program;
+    unsigned max_pending = 200;        // samples per pixel between flushes (the 32-bit ray counter)
+    std::function<SamplePass(Device&, const GpuScene&, Program&, Buffer& film, Buffer& rays)> make;
+};
+RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrator& integ);
+
 RenderStats render_pt(RenderContext& ctx, Film& film);
+RenderStats render_bdpt(RenderContext& ctx, Film& film);
+RenderStats render_mmlt(RenderContext& ctx, Film& film);
 
 // Renders with settings.integrator; dispatches to the integrators.
 RenderStats render(RenderContext& ctx, Film& film);

@@ -1,4 +1,4 @@
-/* chains.cl: the Markov-chain program, one stage per file, and chain_steps,
+/* chains.cl: the Markov-chain program (PSSMLT and PMC; MMLT with -DMMLT), one stage per file, and chain_steps,
  * which runs the four stages back to back for `steps` mutations in one launch
  * (the same stage functions; it saves three launches and the records buffer
  * per step, which dominate on CPU devices with small populations).
@@ -9,30 +9,61 @@
 #include "accept.cl"
 #include "splat.cl"
 
+#ifdef MMLT
+/* MMLT (MMLT_DEPTHS = max depth + 1): chains splat with their depth's weight
+ * b_d / (chains at depth d), and every large step's F adds to its depth's
+ * estimate of b_d (depth_f, depth_n; a large step is a uniform sample). */
+#define CHAIN_EXTRA_PARAMS , const __global float *depth_weight, __global float *depth_f, __global uint *depth_n
+#else
+#define CHAIN_EXTRA_PARAMS
+#endif
+
 __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, ROWS_PARAMS,
                           __global ChainState* chains, __global KindStats* stats, __global float* film,
-                          __global uint* ray_count, int n, int steps, float scale) {
+                          __global uint* ray_count, int n, int steps, float scale CHAIN_EXTRA_PARAMS) {
     __local LocalStats ls;
     __local uint scratch;
     int i = get_global_id(0);
     local_stats_clear(&ls);
+#ifdef MMLT
+    __local float lf[MMLT_DEPTHS];
+    __local uint ln[MMLT_DEPTHS];
+    for (int d = get_local_id(0); d < MMLT_DEPTHS; d += (int)get_local_size(0)) { lf[d] = 0.0f; ln[d] = 0u; }
+#endif
     barrier(CLK_LOCAL_MEM_FENCE);
     uint rays = 0;
     if (i < n) {
         Scene s = make_scene(SCENE_ARGS);
         ChainRows rows = ROWS_ARGS;
         ChainState st = chains[i];
+        float sc = scale;
+#ifdef MMLT
+        sc *= depth_weight[st.depth];
+#endif
         for (int k = 0; k < steps; ++k) {
             st.kind = mutate_chain(params, (uint)i, st.iter);
             Proposal p = evaluate_chain(&s, params, &st, rows, (uint)i, &rays);
+#ifdef MMLT
+            if (st.kind == KIND_LARGE) {
+                float fp = p.contrib.w;
+                if (fp > 0.0f && isfinite(fp)) local_add_float(&lf[st.depth], fp);
+                atomic_inc(&ln[st.depth]);
+            }
+#endif
             SplatRecord rp, rc;
             accept_chain(params, &st, &p, rows, (uint)i, &rp, &rc, &ls);
-            splat_record(film, info, &rp, scale);
-            splat_record(film, info, &rc, scale);
+            splat_record(film, info, &rp, sc);
+            splat_record(film, info, &rc, sc);
         }
         chains[i] = st;
     }
     barrier(CLK_LOCAL_MEM_FENCE);
     local_stats_flush(&ls, stats);
+#ifdef MMLT
+    for (int d = get_local_id(0); d < MMLT_DEPTHS; d += (int)get_local_size(0)) {
+        if (ln[d]) atomic_add(&depth_n[d], ln[d]);
+        if (lf[d] > 0.0f) atomic_add_float(&depth_f[d], lf[d]);
+    }
+#endif
     group_add_uint(&scratch, rays, ray_count);
 }

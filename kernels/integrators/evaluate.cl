@@ -3,12 +3,19 @@
  * reads: scene, params, chains, rows; writes: rows (proposal, old values kept), proposals, ray_count. */
 #include "path.h"
 #include "chain_common.h"
+#ifdef MMLT
+#include "bdpt.h"
+#endif
 
 static inline Proposal evaluate_chain(const Scene* s, const __global MutationParams* p, const ChainState* st,
                                       ChainRows rows, uint chain, uint* rays) {
     Sampler smp = sampler_chain(p, st, rows, chain);
     float fx = sampler_get(&smp, 0) * (float)p->width, fy = sampler_get(&smp, 1) * (float)p->height;
+#ifdef MMLT
+    float3 c = mmlt_path(s, &smp, st->depth, &fx, &fy, rays);
+#else
     float3 c = trace_path(s, &smp, fx, fy, rays);
+#endif
     Proposal pr;
     pr.contrib = (float4)(c, luminance(c));
     pr.fx = fx;

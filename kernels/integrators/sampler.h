@@ -2,7 +2,8 @@
  * trace_path (path.h) reads dimension d through sampler_get and nothing else:
  *   SAMPLER_PT     independent numbers of (pixel, sample): the path tracer
  *   SAMPLER_SEED   independent numbers of seed sample j of generation g, film
- *                  dimensions stratified over the pixels (bootstrap, PMC seeds);
+ *                  dimensions stratified over the pixels unless width is 0
+ *                  (bootstrap, PMC seeds);
  *                  with rows set, each number is also stored as the chain's state
  *   SAMPLER_CHAIN  a Metropolis proposal drawn lazily (mutation.h): the chain's
  *                  row is updated in place and the old value kept for accept.cl
@@ -60,6 +61,7 @@ static inline float independent_u(Sampler* s, int dim, uint stream) {
  * density stays uniform. */
 static inline float seed_u(Sampler* s, int d) {
     float r = independent_u(s, d, RNG_SEED);
+    if (s->width == 0) return r;  /* not stratified (MMLT: one depth of several per sample index) */
     uint pix = s->a % (uint)(s->width * s->height);
     if (d == 0) return ((float)(pix % (uint)s->width) + r) / (float)s->width * ONE_MINUS_EPS;
     if (d == 1) return ((float)(pix / (uint)s->width) + r) / (float)s->height * ONE_MINUS_EPS;

@@ -130,6 +130,42 @@ typedef struct MLT_ALIGN16 {
 #define DIM_BSDF_V 6
 #define DIM_RR 7
 
+/* Bidirectional paths (kernels/integrators/bdpt.h): a light subpath's
+ * surface vertex as the BDPT kernel keeps it in global memory until the
+ * camera subpath connects to it. dvcm and dvc are the recursive MIS
+ * quantities of Georgiev's "Implementing Vertex Connection and Merging"
+ * (2012) without merging. */
+#define LV_THIN 1
+#define LV_DELTA 2
+#define LV_ENV_FIRST 4          /* first vertex of a path from the environment: dvcm still lacks NEE's pdf */
+typedef struct MLT_ALIGN16 {
+    float4 p;                   /* w: dvcm */
+    float4 ng;                  /* w: dvc */
+    float4 ns;                  /* w: metallic */
+    float4 wo;                  /* unit, toward the previous light vertex; w: GGX alpha */
+    float4 beta;                /* throughput; w: specular factor */
+    float4 base;                /* w: ior */
+    float4 spec;                /* w: transmission */
+    int flags;                  /* LV_* */
+    int pad0, pad1, pad2;
+} LightVertex;
+
+/* Primary-sample layout of a bidirectional sample (bdpt and mmlt): dims 0, 1
+ * film, 2 the MMLT strategy, then three streams interleaved (pbrt-v3's MLT
+ * sampler), number i of stream k at CAMERA_DIMS + 3 i + k, so the length of
+ * one subpath never moves another's numbers and a short path reads few
+ * dimensions. Camera stream: 4 per bounce (lobe, u, v, roulette). Light
+ * stream: 6 for the emission (pick, position u, v, direction u, v, spare),
+ * then 4 per bounce. Connection stream: NEE's pick, u, v. */
+#define BD_DIM_STRATEGY 2
+#define BD_CAMERA 0
+#define BD_LIGHT 1
+#define BD_CONNECT 2
+#define BD_BOUNCE_DIMS 4
+#define BD_EMIT_DIMS 6
+MLT_FN int bd_dim(int stream, int i) { return CAMERA_DIMS + 3 * i + stream; }
+MLT_FN int bd_dims(int max_depth) { return bd_dim(BD_LIGHT, BD_EMIT_DIMS + BD_BOUNCE_DIMS * max_depth); }
+
 /* ---- Markov chains (kernels/integrators/: mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
 
 #define MAX_KINDS 8
@@ -171,6 +207,8 @@ typedef struct MLT_ALIGN16 {
     uint large_lo, large_hi;    /* that clock at the last accepted large step or seeding */
     uint cam_lo, cam_hi;        /* the same two clocks for the camera coordinates */
     uint cam_large_lo, cam_large_hi;
+    int depth;                  /* MMLT: the path depth (bounces) this chain samples; 0 elsewhere */
+    int pad0, pad1, pad2;
 } ChainState;
 
 /* The evaluated proposal of one chain. */
@@ -200,7 +238,7 @@ typedef struct MLT_ALIGN16 {
 } KindStats;
 
 /* Layout probe: what the device reports for sizeof/offsetof. */
-#define PROBE_COUNT 32
+#define PROBE_COUNT 35
 
 MLT_END
 #endif

@@ -16,4 +16,5 @@ __kernel void probe(__global int* out) {
     out[k++] = sizeof(SceneInfo); out[k++] = OFF(SceneInfo, num_lights); out[k++] = OFF(SceneInfo, filter_norm);
     out[k++] = sizeof(MutationParams); out[k++] = OFF(MutationParams, num_kinds); out[k++] = OFF(MutationParams, key0);
     out[k++] = sizeof(ChainState); out[k++] = OFF(ChainState, clock_lo); out[k++] = sizeof(Proposal); out[k++] = sizeof(SplatRecord); out[k++] = sizeof(KindStats);
+    out[k++] = OFF(ChainState, depth); out[k++] = sizeof(LightVertex); out[k++] = OFF(LightVertex, flags);
 }

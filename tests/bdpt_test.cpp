@@ -1,0 +1,260 @@
+// Bidirectional paths (kernels/integrators/bdpt.h): every strategy alone,
+// unweighted, gives the image of its path depth, which the path tracer gives
+// as pt(max depth d) - pt(max depth d - 1); their MIS-weighted sum gives it
+// too; bdpt and mmlt give pt's image and the furnace value.
+#include <cstdio>
+#include <fstream>
+
+#include "chains.h"
+#include "common.h"
+#include "gltf_writer.h"
+#include "gpu_scene.h"
+
+using namespace mlt;
+
+namespace {
+
+// Strategy (s, t) alone (s < 0: every strategy of depth t, weighted) with
+// spp samples per pixel, through kernels/tests/bdpt_test.cl.
+std::vector<float> strategy_image(const mlt_test::LoadedScene& ls, int max_depth, int s, int t, bool mis, int spp,
+                                  unsigned seed) {
+    Device& dev = mlt_test::device();
+    SceneInfo si = make_scene_info(ls.scene, ls.bvh, max_depth, 1000, make_filter("box"));
+    GpuScene gs(dev, ls.scene, ls.bvh, si);
+    Program& prog = dev.program("tests/bdpt_test.cl", program_defines(ls.scene, false));
+    cl_kernel k = prog.kernel("bd_strategy_image");
+    size_t npix = (size_t)ls.scene.camera.width * ls.scene.camera.height;
+    Buffer film = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
+    Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "rays");
+    dev.fill_zero(film);
+    const int pass = 64;
+    for (int first = 0; first < spp; first += pass) {
+        cl_uint i = gs.bind(k, 0);
+        set_arg(k, i++, film);
+        set_arg(k, i++, rays);
+        set_arg(k, i++, (cl_uint)seed);
+        set_arg(k, i++, (cl_int)s);
+        set_arg(k, i++, (cl_int)t);
+        set_arg(k, i++, (cl_int)(mis ? 1 : 0));
+        set_arg(k, i++, (cl_uint)first);
+        set_arg(k, i++, (cl_uint)std::min(pass, spp - first));
+        dev.run(k, npix);
+    }
+    std::vector<float> img(npix * 3);
+    dev.read(film, img.data(), img.size() * sizeof(float));
+    for (float& v : img) v /= (float)spp;
+    return img;
+}
+
+std::vector<float> pt_image(const mlt_test::LoadedScene& ls, int max_depth, int spp) {
+    RenderSettings st;
+    st.integrator = "pt";
+    st.max_depth = max_depth;
+    st.spp = spp;
+    st.seed = 5;
+    return mlt_test::render_image(ls, st);
+}
+
+}  // namespace
+
+// Mean luminance of K independent strategy images and its standard error.
+struct MeanSe {
+    double mean = 0, se = 0;
+};
+MeanSe strategy_mean(const mlt_test::LoadedScene& ls, int max_depth, int s, int t, bool mis, int spp) {
+    const int K = 4;
+    double v[K], m = 0;
+    for (int k = 0; k < K; ++k) m += v[k] = mlt_test::mean_luminance(strategy_image(ls, max_depth, s, t, mis, spp, 17 + k));
+    m /= K;
+    double var = 0;
+    for (double x : v) var += (x - m) * (x - m);
+    return {m, std::sqrt(var / (K - 1) / K)};
+}
+
+// Each strategy (s, t) of depths 1-3 alone and unweighted, and all of a
+// depth together with their MIS weights, against the path tracer's slice of
+// that depth (pt at max depth d minus pt at d - 1, 4096 spp each). The
+// Cornell box (diffuse, area light) has every strategy; the caustic adds a
+// smooth glass sphere, where connections are impossible and only strategies
+// passing through its delta lobes carry those paths. Tolerance: 5 standard
+// errors of the strategy's mean from 4 independent runs, plus the pt slice's
+// own 1% and 1% for the heavy tail of unweighted connections (1/d^2 at
+// corners) that 4 runs understate (caustic: 5%, see below).
+class StrategiesAlone : public ::testing::TestWithParam<const char*> {};
+TEST_P(StrategiesAlone, GiveTheirDepthsSlice) {
+    auto ls = mlt_test::load(mlt_test::scene_path(GetParam()), 24, 24);
+    const bool glass = std::string(GetParam()) == "caustic.gltf";
+    // The caustic's slice is the path tracer's heavy tail (light seen through
+    // glass, found only by hitting the small light): 4096 spp leave it ~3% low.
+    const double slack = glass ? 0.05 : 0.02;
+    const int D = 3;
+    std::vector<double> pt;
+    for (int d = 0; d <= D; ++d) pt.push_back(mlt_test::mean_luminance(pt_image(ls, d, 4096)));
+    for (int d = 1; d <= D; ++d) {
+        double ref = pt[d] - pt[d - 1];
+        MeanSe all = strategy_mean(ls, d, -1, d, true, 256);
+        std::printf("[%s depth %d] pt slice %.5f, all strategies weighted %.5f +- %.5f\n", GetParam(), d, ref, all.mean, all.se);
+        EXPECT_NEAR(all.mean, ref, 5 * all.se + slack * ref) << "depth " << d << " weighted";
+        for (int s = 0; s <= d + 1; ++s) {
+            int t = d + 2 - s;
+            MeanSe u = strategy_mean(ls, d, s, t, false, 256);
+            std::printf("  s=%d t=%d unweighted %.5f +- %.5f\n", s, t, u.mean, u.se);
+            // On the caustic only s = 0 (BSDF sampling throughout) can sample
+            // every path: the others cannot connect at, or end on, the glass.
+            if (glass && s > 0) continue;
+            EXPECT_NEAR(u.mean, ref, 5 * u.se + slack * ref) << "s=" << s << " t=" << t;
+        }
+    }
+}
+INSTANTIATE_TEST_SUITE_P(Scenes, StrategiesAlone, ::testing::Values("cornell.gltf", "caustic.gltf"),
+                         [](const auto& info) { return std::string(info.param).substr(0, std::string(info.param).find('.')); });
+
+// Light tracing alone (t = 1, every depth) gives the path tracer's image on
+// the diffuse Cornell box (apart from what t = 1 cannot see: the light itself,
+// depth 0), pixel block by pixel block: each 4x4 block within 6 standard
+// errors (from 4 runs) plus 3%.
+TEST(Bdpt, LightTracingMatchesThePathTracer) {
+    auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 24, 24);
+    const int D = 4;
+    std::vector<float> ref = pt_image(ls, D, 4096), ref0 = pt_image(ls, 0, 4096);
+    const int K = 4;
+    std::vector<std::vector<float>> runs;
+    for (int k = 0; k < K; ++k) {
+        std::vector<float> sum(ref.size(), 0.0f);
+        for (int d = 1; d <= D; ++d) {
+            auto img = strategy_image(ls, d, d + 1, 1, false, 256, 31 + k);
+            for (size_t i = 0; i < sum.size(); ++i) sum[i] += img[i];
+        }
+        runs.push_back(sum);
+    }
+    int bad = 0, blocks = 0;
+    for (int by = 0; by < 24; by += 4)
+        for (int bx = 0; bx < 24; bx += 4) {
+            auto block = [&](const std::vector<float>& img) {
+                double s = 0;
+                for (int y = by; y < by + 4; ++y)
+                    for (int x = bx; x < bx + 4; ++x) {
+                        const float* p = &img[3 * (y * 24 + x)];
+                        s += (0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2]) / 16;
+                    }
+                return s;
+            };
+            double r = block(ref) - block(ref0), m = 0, v = 0;
+            std::vector<double> b;
+            for (auto& run : runs) b.push_back(block(run));
+            for (double x : b) m += x / K;
+            for (double x : b) v += (x - m) * (x - m) / (K - 1);
+            ++blocks;
+            if (std::fabs(m - r) > 6 * std::sqrt(v / K) + 0.03 * r) ++bad;
+        }
+    std::printf("light tracing: %d of %d blocks off\n", bad, blocks);
+    EXPECT_EQ(bad, 0);
+}
+
+// MMLT: a chain seeded from a bootstrap sample of depth d holds that sample's
+// F exactly (the seed replays the sample's numbers), and the per-depth b the
+// integrator reports agrees with the depth's BDPT slice.
+TEST(Mmlt, SeedReplaysItsBootstrapSample) {
+    auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 24, 24);
+    RenderSettings st;
+    st.integrator = "mmlt";
+    st.max_depth = 4;
+    Device& dev = mlt_test::device();
+    ChainPipeline cp(dev, ls.scene, ls.bvh, st, chain_rng_key(1, 0), nullptr);
+    ASSERT_TRUE(cp.mmlt());
+    cp.set_population(64);
+    for (int d = 0; d <= 4; ++d) {
+        std::vector<float> f = cp.bootstrap(0, 0, 2048, d);
+        std::vector<unsigned> seeds;
+        std::vector<float> want;
+        for (unsigned k = 0; k < f.size() && seeds.size() < 64; ++k)
+            if (f[k] > 0) { seeds.push_back((unsigned)d + 5u * k); want.push_back(f[k]); }
+        ASSERT_FALSE(seeds.empty()) << "depth " << d;
+        cp.seed(seeds, 0);
+        auto states = cp.states();
+        for (size_t i = 0; i < seeds.size(); ++i) {
+            EXPECT_EQ(states[i].contrib.w, want[i]) << "depth " << d << " chain " << i;
+            EXPECT_EQ(states[i].depth, d);
+        }
+    }
+}
+
+TEST(Mmlt, DepthBMatchesTheBdptSlice) {
+    auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 24, 24);
+    RenderSettings st;
+    st.integrator = "mmlt";
+    st.max_depth = 3;
+    st.spp = 1024;
+    RenderStats rs;
+    mlt_test::render_image(ls, st, &rs);
+    const int spp = 512;
+    for (int d = 0; d <= 3; ++d) {
+        MeanSe bd = strategy_mean(ls, d, -1, d, true, spp);
+        auto field = [&](const std::string& name) {
+            std::string key = "{\"depth\": " + std::to_string(d) + ", ";
+            auto pos = rs.extra_json.find(key);
+            EXPECT_NE(pos, std::string::npos) << rs.extra_json;
+            pos = rs.extra_json.find("\"" + name + "\": ", pos);
+            return std::atof(rs.extra_json.c_str() + pos + name.size() + 4);
+        };
+        double b = field("b"), n = field("samples");
+        // b_d's standard error from its n uniform samples: F >= 0 and at most
+        // about Fmax (the brightest pixel of the slice, times the d + 2 the one
+        // strategy is scaled by), so Var F <= Fmax b. (The BDPT runs' spread
+        // is no measure: their film positions are stratified.)
+        double fmax = 0;
+        auto img = strategy_image(ls, d, -1, d, true, 64, 99);
+        for (size_t i = 0; i < img.size(); i += 3) fmax = std::max(fmax, 0.2126 * img[i] + 0.7152 * img[i + 1] + 0.0722 * img[i + 2]);
+        double se = std::sqrt(fmax * (d + 2) * bd.mean / std::max(1.0, n));
+        std::printf("depth %d: mmlt b %.5f from %.0f samples (se %.5f), bdpt slice %.5f +- %.5f\n", d, b, n, se, bd.mean,
+                    bd.se);
+        EXPECT_NEAR(b, bd.mean, 4 * se + 5 * bd.se) << "depth " << d;
+    }
+}
+
+// Punctual and delta cases: a point light, a spot and a directional light
+// over a diffuse floor with a metal wall, finite every time. With a glossy
+// wall (roughness 0.3) bdpt and mmlt agree with the path tracer within 3%
+// (mmlt 5%: its brightness rests on b_d, here from ~1e5 uniform samples and
+// splat weights refreshed as they come; observed within 3%).
+// With a perfect mirror they do not have to: light from a delta light off a
+// delta mirror onto the floor (measured: +7% for the point light, +14% for
+// the directional one) is a path the path tracer cannot sample (its NEE goes
+// straight to the light), only light tracing can; there bdpt and mmlt must
+// agree with each other within 5%.
+TEST(Bdpt, PunctualLightsAndMirror) {
+    mlt_test::ensure_tmp_dir();
+    for (int mirror_wall = 0; mirror_wall < 2; ++mirror_wall)
+        for (int kind = 0; kind < 3; ++kind) {
+            MiniGltf g;
+            int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+            int metal = g.add_material("[0.9,0.9,0.9,1]", "1", mirror_wall ? "0" : "0.3");
+            g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);
+            g.add_quad({-2, 0, -2}, {2, 0, -2}, {2, 3, -2}, {-2, 3, -2}, {0, 0, 1}, metal);
+            g.set_camera({0, 1, 4}, 0.9f);
+            const float s = 0.7071068f;
+            if (kind == 0) g.set_punctual_light({0.5f, 1.5f, 0}, {0, 0, 0, 1}, 20);
+            if (kind == 1) g.set_punctual_light({0, 2.5f, 0}, {-s, 0, 0, s}, 40, 0.6f);  // pointing down
+            if (kind == 2) g.set_directional_light({-0.5f, 0, 0, 0.8660254f}, 2);
+            std::string path = mlt_test::tmp_path("punctual_" + std::to_string(mirror_wall) + std::to_string(kind) + ".gltf");
+            std::ofstream(path) << g.json();
+            auto ls = mlt_test::load(path, 24, 24);
+            RenderSettings st;
+            st.max_depth = 6;
+            st.spp = 2048;
+            double ref = mlt_test::mean_luminance(mlt_test::render_image(ls, st));
+            ASSERT_GT(ref, 0);
+            double lum[2];
+            for (int k = 0; k < 2; ++k) {
+                st.integrator = k ? "mmlt" : "bdpt";
+                st.spp = k ? 4096 : 1024;
+                auto img = mlt_test::render_image(ls, st);
+                EXPECT_TRUE(mlt_test::all_finite(img)) << st.integrator;
+                lum[k] = mlt_test::mean_luminance(img);
+                std::printf("[%s wall, light kind %d, %s] %.5f vs pt %.5f (%+.2f%%)\n", mirror_wall ? "mirror" : "glossy",
+                            kind, st.integrator.c_str(), lum[k], ref, 100 * (lum[k] / ref - 1));
+                if (!mirror_wall) EXPECT_NEAR(lum[k] / ref, 1.0, k ? 0.05 : 0.03) << st.integrator << " light kind " << kind;
+            }
+            if (mirror_wall) EXPECT_NEAR(lum[1] / lum[0], 1.0, 0.05) << "light kind " << kind;
+        }
+}
