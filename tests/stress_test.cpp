@@ -51,7 +51,11 @@ TEST(Stress, LongPathsFurnace) {
     RenderSettings small_generations;
     small_generations.seeds_per_chain = 8;
     small_generations.chain_length = 32;
-    for (const char* integ : kIntegrators)
+    // Not bdpt and mmlt: a bidirectional sample of two ~600-vertex subpaths
+    // makes ~180000 connections (the cost is the product of the lengths), and
+    // an MMLT chain walks its depth in full at every mutation; the furnaces at
+    // depth 64 and 256 (FurnaceScale, furnace_test.cpp) cover them.
+    for (const char* integ : {"pt", "pssmlt", "pmc"})
         mlt_test::check_furnace(path, expected, 64, 1000, integ, std::string(integ) == "pt" ? 0.1 : 0.5, small_generations);
 }
 

@@ -174,9 +174,11 @@ void embree_rays_per_second(const EmbreeScene& ref, const RayBatch& rb, double b
     });
 }
 
-double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bool generic, double budget,
-                             int max_depth, double* build_secs) {
+// Samples/s of an independent-sample integrator (pt or bdpt) for `budget` seconds.
+double samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bool generic, double budget, int max_depth,
+                          double* build_secs, const std::string& integrator = "pt") {
     RenderSettings st;
+    st.integrator = integrator;
     st.time_limit = budget;
     st.max_depth = max_depth;
     st.progress = false;
@@ -184,7 +186,7 @@ double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bo
     Film film(s.camera.width, s.camera.height);
     RenderContext ctx{s, bvh, st, {&dev}, {}};
     BuildStats bs;
-    dev.program("integrators/pt.cl", program_defines(s, generic), &bs);  // built (or loaded) before the clock starts
+    dev.program("integrators/" + integrator + ".cl", program_defines(s, generic), &bs);  // built before the clock starts
     *build_secs = bs.seconds;
     // One untimed pass first: PoCL compiles the work-group function at the first launch.
     RenderSettings warm = st;
@@ -192,8 +194,8 @@ double pt_samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bo
     warm.spp = 1;
     RenderContext wctx{s, bvh, warm, {&dev}, {}};
     Film wf(s.camera.width, s.camera.height);
-    render_pt(wctx, wf);
-    RenderStats rs = render_pt(ctx, film);
+    render(wctx, wf);
+    RenderStats rs = render(ctx, film);
     if (!rs.error.empty()) throw DeviceError(rs.error, 0);
     return rs.samples / rs.seconds;
 }
@@ -207,8 +209,9 @@ struct ChainBench {
 // A PSSMLT population as the integrator would run it for 30 s at max depth
 // `depth`: seeded from a bootstrap in proportion to F, default mixture.
 ChainBench chain_bench(Device& dev, const Scene& s, const FlatBvh& bvh, const BenchSettings& b, int depth,
-                       double path_rate) {
+                       double path_rate, const std::string& integrator = "pssmlt") {
     RenderSettings cs;
+    cs.integrator = integrator;
     cs.max_depth = depth;
     BuildStats cb;
     ChainPipeline cp(dev, s, bvh, cs, chain_rng_key(1, 0), &cb);
@@ -314,9 +317,14 @@ int run_bench(const BenchSettings& b) {
                    << ", \"embree_1\": " << e1 << ", \"embree_1M\": " << em << "}";
             }
             double bs_spec = 0, bs_gen = 0;
-            double spec = pt_samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_spec);
-            double gen = pt_samples_per_second(dev, s, bvh, true, b.seconds, b.max_depth, &bs_gen);
+            double spec = samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_spec);
+            double gen = samples_per_second(dev, s, bvh, true, b.seconds, b.max_depth, &bs_gen);
             std::printf("path samples/s: specialised %.3g, generic %.3g (specialised/generic %.2f)\n", spec, gen, spec / gen);
+            double bs_bd = 0;
+            double bdpt = samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_bd, "bdpt");
+            size_t bd_bytes = (size_t)std::max(1, b.max_depth) * sizeof(LightVertex);
+            std::printf("bdpt samples/s: %.3g (%.2f x pt's); light vertices %zu bytes per sample in flight, program %.2f s\n",
+                        bdpt, bdpt / spec, bd_bytes, bs_bd);
 
             // Chain pipeline at the default population for a 30 s render: stage
             // times (profiling events, staged kernels) and mutations/s of the
@@ -330,12 +338,21 @@ int run_bench(const BenchSettings& b) {
                         cm.stage_ms[1], cm.stage_ms[2], cm.stage_ms[3], cm.profiled_fraction * 100);
             std::printf("chain mutations/s: depth 8 %.3g, depth 64 %.3g (ratio %.2f); bytes per chain %zu / %zu\n",
                         c8.fused_mps, c64.fused_mps, c8.fused_mps / c64.fused_mps, c8.bytes_per_chain, c64.bytes_per_chain);
+            ChainBench mm = chain_bench(dev, s, bvh, b, b.max_depth, spec, "mmlt");
+            std::printf("mmlt at depth %d: %d x %zu bytes, %.3g mutations/s (staged %.3g); per step: mutate %.2f ms, "
+                        "evaluate %.2f ms, accept %.2f ms, splat %.2f ms\n",
+                        b.max_depth, mm.chains, mm.bytes_per_chain, mm.fused_mps, mm.staged_mps, mm.stage_ms[0],
+                        mm.stage_ms[1], mm.stage_ms[2], mm.stage_ms[3]);
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
                << ", \"load_s\": " << load_s << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "
                << bvh.nodes.size() << ", \"scene_device_bytes\": " << scene_bytes
                << ", \"rays\": [" << rj.str() << "], \"build_cold_s\": " << cold.seconds
                << ", \"build_cached_s\": " << cached.seconds << ", \"build_generic_cold_s\": " << gen_cold.seconds
                << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen
+               << ", \"bdpt_samples_per_s\": " << bdpt << ", \"bdpt_bytes_per_sample\": " << bd_bytes
+               << ", \"mmlt_mutations_per_s\": " << mm.fused_mps << ", \"mmlt_bytes_per_chain\": " << mm.bytes_per_chain
+               << ", \"mmlt_stage_ms\": {\"mutate\": " << mm.stage_ms[0] << ", \"evaluate\": " << mm.stage_ms[1]
+               << ", \"accept\": " << mm.stage_ms[2] << ", \"splat\": " << mm.stage_ms[3] << "}"
                << ", \"chains\": " << cm.chains << ", \"bytes_per_chain\": " << cm.bytes_per_chain
                << ", \"mutations_per_s\": " << cm.fused_mps << ", \"staged_mutations_per_s\": " << cm.staged_mps
                << ", \"mutations_per_s_depth8\": " << c8.fused_mps << ", \"mutations_per_s_depth64\": " << c64.fused_mps
