@@ -235,8 +235,9 @@ typedef struct {
     float3 L;         /* radiance (area) or radiance-equivalent contribution divided by pdf below */
     float pdf;        /* solid-angle pdf including the pick probability; 0 for delta lights means "delta" */
     int is_delta;
-    float3 lp, ln;    /* sampled light point and normal (area lights) */
+    float3 lp, ln;    /* sampled light point and normal (area lights); point and spot: the position, ln = 0 */
     int at_infinity;  /* directional and environment lights: the shadow ray has no end point */
+    int light;        /* index of the light picked */
 } LightSample;
 
 /* Pick a light by power from the CDF (binary search). */
@@ -249,6 +250,31 @@ static inline int pick_light(const Scene* s, float u) {
     return lo;
 }
 
+/* Emitted radiance of area light l at barycentrics b of its triangle: a
+ * textured emitter's texture there, as a hit at that point would see it
+ * (Light.p0..p2 keep the triangle's vertex order). */
+static inline float3 area_light_radiance(const Scene* s, const __global Light* l, float2 b) {
+    float3 L = l->radiance.xyz;
+#ifdef HAS_TEXTURES
+    if (l->tri >= 0) {
+        const __global TriShade* sh = s->shade + l->tri;
+        const __global Material* m = s->materials + sh->material;
+        if (m->emission_tex >= 0) {
+            float b0 = 1.0f - b.x - b.y;
+            L *= sample_texture(s, m->emission_tex, triangle_uv(sh->uv, b0, b.x, b.y), triangle_uv(sh->uv1, b0, b.x, b.y)).xyz;
+        }
+    }
+#endif
+    return L;
+}
+
+/* KHR_lights_punctual spot falloff at cosine cd from the spot's axis. */
+static inline float spot_falloff(const __global Light* l, float cd) {
+    float scale = 1.0f / fmax(0.001f, l->cos_inner - l->cos_outer);
+    float a = clamp((cd - l->cos_outer) * scale, 0.0f, 1.0f);
+    return a * a;
+}
+
 /* Sample incident light at p (n: the shading frame's normal, which a uniform
  * environment samples about): L is the radiance arriving along wi for area
  * lights (pdf in solid angle) or the intensity-derived radiance for delta lights. */
@@ -256,6 +282,7 @@ static inline int sample_light(const Scene* s, float3 p, float3 n, float u_pick,
     if (s->info->num_lights == 0) return 0;
     int li = pick_light(s, u_pick);
     const __global Light* l = s->lights + li;
+    ls->light = li;
     ls->is_delta = l->type != LIGHT_AREA && l->type != LIGHT_ENV;
     ls->at_infinity = 0;
 #ifdef HAS_ENV_LIGHT
@@ -282,20 +309,7 @@ static inline int sample_light(const Scene* s, float3 p, float3 n, float u_pick,
         float c = -dot(n, ls->wi);
         if (c <= 0.0f) return 0;  /* behind the one-sided emitter */
         ls->pdf = l->pmf * d2 / (c * l->area);
-        ls->L = l->radiance.xyz;
-#ifdef HAS_TEXTURES
-        /* A textured emitter: its emission at the sampled point, as a hit there
-         * would see it (Light.p0..p2 keep the triangle's vertex order). */
-        if (l->tri >= 0) {
-            const __global TriShade* sh = s->shade + l->tri;
-            const __global Material* m = s->materials + sh->material;
-            if (m->emission_tex >= 0) {
-                float b0 = 1.0f - b.x - b.y;
-                ls->L *= sample_texture(s, m->emission_tex, triangle_uv(sh->uv, b0, b.x, b.y),
-                                        triangle_uv(sh->uv1, b0, b.x, b.y)).xyz;
-            }
-        }
-#endif
+        ls->L = area_light_radiance(s, l, b);
         ls->lp = q;
         ls->ln = n;
         return ls->pdf > 0.0f && isfinite(ls->pdf);
@@ -315,16 +329,11 @@ static inline int sample_light(const Scene* s, float3 p, float3 n, float u_pick,
     float d = sqrt(d2);
     ls->wi = v / d;
     ls->dist = d;
-    float att = 1.0f;
-    if (l->type == LIGHT_SPOT) {
-        /* KHR_lights_punctual spot falloff. */
-        float cd = dot(l->axis.xyz, -ls->wi);
-        float scale = 1.0f / fmax(0.001f, l->cos_inner - l->cos_outer);
-        float a = clamp((cd - l->cos_outer) * scale, 0.0f, 1.0f);
-        att = a * a;
-    }
+    float att = l->type == LIGHT_SPOT ? spot_falloff(l, dot(l->axis.xyz, -ls->wi)) : 1.0f;
     ls->L = l->radiance.xyz * (att / d2);
     ls->pdf = l->pmf;
+    ls->lp = l->p0.xyz;
+    ls->ln = (float3)(0.0f);
     return att > 0.0f;
 #else
     return 0;

@@ -228,20 +228,18 @@ static inline float3 bd_disk_origin(const Scene* s, float3 toward, float u1, flo
     return s->info->scene_center.xyz - toward * r + (t * q.x + b * q.y) * r;
 }
 
-/* Area emission at barycentrics b of light l (textured emitters as NEE sees them). */
-static inline float3 bd_area_radiance(const Scene* s, const __global Light* l, float2 b) {
-    float3 L = l->radiance.xyz;
-#ifdef HAS_TEXTURES
-    if (l->tri >= 0) {
-        const __global TriShade* sh = s->shade + l->tri;
-        const __global Material* m = s->materials + sh->material;
-        if (m->emission_tex >= 0) {
-            float b0 = 1.0f - b.x - b.y;
-            L *= sample_texture(s, m->emission_tex, triangle_uv(sh->uv, b0, b.x, b.y), triangle_uv(sh->uv1, b0, b.x, b.y)).xyz;
-        }
-    }
+/* Solid-angle density (position x direction, no pick) with which a light
+ * subpath leaves light l toward -wi, wi pointing from the scene to the
+ * light; cos_l: area lights' cosine there. */
+static inline float bd_emit_pdf(const Scene* s, const __global Light* l, float3 wi, float cos_l) {
+    float r = s->info->scene_center.w;
+    if (l->type == LIGHT_AREA) return cos_l * MLT_INV_PI / l->area;
+#ifdef HAS_ENV_LIGHT
+    if (l->type == LIGHT_ENV) return bd_env_emit_pdf(l, s->env, wi) / (MLT_PI * r * r);
 #endif
-    return L;
+    if (l->type == LIGHT_DIRECTIONAL) return 1.0f / (MLT_PI * r * r);
+    if (l->type == LIGHT_SPOT) return 1.0f / (2.0f * MLT_PI * (1.0f - l->cos_outer));
+    return 0.25f * MLT_INV_PI;
 }
 
 /* y0 and the first ray of a light subpath from the light stream's first 5 numbers. */
@@ -268,7 +266,7 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
         w->o = offset_ray_origin(q, n, s->info->scene_center.w);
         emit = cos_l * MLT_INV_PI / l->area;
         direct = 1.0f / l->area;
-        le = bd_area_radiance(s, l, b);
+        le = area_light_radiance(s, l, b);
     }
 #ifdef HAS_ENV_LIGHT
     else if (l->type == LIGHT_ENV) {
@@ -289,10 +287,9 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
 #endif
 #ifdef HAS_PUNCTUAL_LIGHTS
     else if (l->type == LIGHT_DIRECTIONAL) {
-        float r = s->info->scene_center.w;
         w->d = l->p0.xyz;
         w->o = bd_disk_origin(s, l->p0.xyz, u3, u4);
-        emit = 1.0f / (MLT_PI * r * r);
+        emit = bd_emit_pdf(s, l, -w->d, 1.0f);
         direct = 1.0f;
         le = l->radiance.xyz;
         delta = 1;
@@ -305,15 +302,12 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
             float3 t, bt;
             make_frame(l->axis.xyz, &t, &bt);
             d = from_local((float3)(st * cos(phi), st * sin(phi), ct), t, bt, l->axis.xyz);
-            emit = 1.0f / (2.0f * MLT_PI * (1.0f - l->cos_outer));
-            float scale = 1.0f / fmax(0.001f, l->cos_inner - l->cos_outer);
-            float a = clamp((ct - l->cos_outer) * scale, 0.0f, 1.0f);
-            le = l->radiance.xyz * (a * a);
+            le = l->radiance.xyz * spot_falloff(l, ct);
         } else {
             d = bd_uniform_sphere(u3, u4);
-            emit = 0.25f * MLT_INV_PI;
             le = l->radiance.xyz;
         }
+        emit = bd_emit_pdf(s, l, -d, 1.0f);
         w->d = d;
         w->o = l->p0.xyz;
         direct = 1.0f;
@@ -337,8 +331,7 @@ static inline float3 bd_emitter_hit(const Scene* s, const BdVertex* z, int first
 #ifdef HAS_AREA_LIGHTS
     if (z->emitter < 0) return c;  /* an emitter no light samples: only this strategy finds it */
     const __global Light* l = s->lights + z->emitter;
-    float cos_l = fabs(dot(l->axis.xyz, z->wo));
-    float direct = l->pmf / l->area, emit = l->pmf * cos_l * MLT_INV_PI / l->area;
+    float direct = l->pmf / l->area, emit = l->pmf * bd_emit_pdf(s, l, -z->wo, fabs(dot(l->axis.xyz, z->wo)));
     return c / (1.0f + bd_mis(direct) * z->dvcm + bd_mis(emit) * z->dvc);
 #else
     return c;
@@ -352,90 +345,39 @@ static inline float3 bd_env_hit(const Scene* s, const BdVertex* z, const BdWalk*
     if (!l) return (float3)(0.0f);
     float3 c = w->beta * env_radiance(l, s->env, w->d);
     if (!z || !mis) return c;
-    float r = s->info->scene_center.w;
     float direct = l->pmf * env_pdf(l, s->env, w->d, bd_frame_normal(z, z->wo));
-    float emit = l->pmf * bd_env_emit_pdf(l, s->env, w->d) / (MLT_PI * r * r);
+    float emit = l->pmf * bd_emit_pdf(s, l, w->d, 1.0f);
     return c / (1.0f + bd_mis(direct) * w->dvcm + bd_mis(emit) * w->dvc);
 #else
     return (float3)(0.0f);
 #endif
 }
 
-/* s = 1: next-event estimation at camera vertex z from the connection stream (pick, u, v). */
+/* s = 1: next-event estimation at camera vertex z from the connection
+ * stream (pick, u, v), by pt's sample_light. */
 static inline float3 bd_nee(const Scene* s, Sampler* smp, const BdVertex* z, int mis, uint* rays) {
-    if (s->info->num_lights == 0) return (float3)(0.0f);
-    const __global Light* l = s->lights + pick_light(s, sampler_get(smp, bd_dim(BD_CONNECT, 0)));
-    float u1 = sampler_get(smp, bd_dim(BD_CONNECT, 1)), u2 = sampler_get(smp, bd_dim(BD_CONNECT, 2));
-    float3 n_frame = bd_frame_normal(z, z->wo);
-    float3 dir, le, lp = (float3)(0.0f), ln = (float3)(0.0f);
-    float dist = INFINITY, direct, emit, cos_l = 1.0f;
-    int delta = 0;
-    float r = s->info->scene_center.w;
-    if (l->type == LIGHT_AREA) {
-        float2 b = sample_triangle(u1, u2);
-        lp = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
-        ln = l->axis.xyz;
-        float3 v = lp - z->p;
-        float d2 = dot(v, v);
-        if (!(d2 > 0.0f)) return (float3)(0.0f);
-        dist = sqrt(d2);
-        dir = v / dist;
-        cos_l = -dot(ln, dir);
-        if (!(cos_l > 0.0f)) return (float3)(0.0f);
-        direct = d2 / (cos_l * l->area);
-        emit = cos_l * MLT_INV_PI / l->area;
-        le = bd_area_radiance(s, l, b);
-    }
-#ifdef HAS_ENV_LIGHT
-    else if (l->type == LIGHT_ENV) {
-        direct = env_sample(l, s->env, n_frame, u1, u2, &dir);
-        if (!(direct > 0.0f) || !isfinite(direct)) return (float3)(0.0f);
-        emit = bd_env_emit_pdf(l, s->env, dir) / (MLT_PI * r * r);
-        le = env_radiance(l, s->env, dir);
-    }
-#endif
-#ifdef HAS_PUNCTUAL_LIGHTS
-    else if (l->type == LIGHT_DIRECTIONAL) {
-        dir = -l->p0.xyz;
-        direct = 1.0f;
-        emit = 1.0f / (MLT_PI * r * r);
-        le = l->radiance.xyz;
-        delta = 1;
-    } else {
-        float3 v = l->p0.xyz - z->p;
-        float d2 = dot(v, v);
-        if (!(d2 > 0.0f)) return (float3)(0.0f);
-        dist = sqrt(d2);
-        dir = v / dist;
-        direct = d2;
-        le = l->radiance.xyz;
-        if (l->type == LIGHT_SPOT) {
-            float cd = dot(l->axis.xyz, -dir);
-            float scale = 1.0f / fmax(0.001f, l->cos_inner - l->cos_outer);
-            float a = clamp((cd - l->cos_outer) * scale, 0.0f, 1.0f);
-            le *= a * a;
-            emit = 1.0f / (2.0f * MLT_PI * (1.0f - l->cos_outer));
-        } else {
-            emit = 0.25f * MLT_INV_PI;
-        }
-        lp = l->p0.xyz;
-        delta = 1;
-    }
-#else
-    else return (float3)(0.0f);
-#endif
-    if (!bd_nonzero(le)) return (float3)(0.0f);
+    LightSample ls;
+    if (!sample_light(s, z->p, bd_frame_normal(z, z->wo), sampler_get(smp, bd_dim(BD_CONNECT, 0)),
+                      sampler_get(smp, bd_dim(BD_CONNECT, 1)), sampler_get(smp, bd_dim(BD_CONNECT, 2)), &ls))
+        return (float3)(0.0f);
     float fwd, rev;
-    float3 f = bd_eval(z, z->wo, dir, &fwd, &rev);
+    float3 f = bd_eval(z, z->wo, ls.wi, &fwd, &rev);
     if (!bd_nonzero(f)) return (float3)(0.0f);
-    float3 c = z->beta * f * le * (fabs(dot(z->ns, dir)) / (l->pmf * direct));
+    float3 c = z->beta * f * ls.L * (fabs(dot(z->ns, ls.wi)) / ls.pdf);
     if (mis) {
-        float wl = delta ? 0.0f : bd_mis(fwd / (l->pmf * direct));
-        float wc = bd_mis(emit * fabs(dot(z->ng, dir)) / (direct * cos_l)) * (z->dvcm + z->dvc * bd_mis(rev));
+        /* NEE's solid-angle pdf without the pick (delta lights: the d^2, or 1
+         * at infinity, that sample_light divided their intensity by), the
+         * light's cosine and the emission pdf of the same light point. */
+        const __global Light* l = s->lights + ls.light;
+        float direct = ls.is_delta ? (ls.at_infinity ? 1.0f : ls.dist * ls.dist) : ls.pdf / l->pmf;
+        float cos_l = l->type == LIGHT_AREA ? -dot(ls.ln, ls.wi) : 1.0f;
+        float emit = bd_emit_pdf(s, l, ls.wi, cos_l);
+        float wl = ls.is_delta ? 0.0f : bd_mis(fwd / ls.pdf);
+        float wc = bd_mis(emit * fabs(dot(z->ng, ls.wi)) / (direct * cos_l)) * (z->dvcm + z->dvc * bd_mis(rev));
         c /= wl + 1.0f + wc;
     }
-    if (!isfinite(dist)) return bd_visible_inf(s, z->p, z->ng, dir, rays) ? c : (float3)(0.0f);
-    return bd_visible(s, z->p, z->ng, lp, ln, rays) ? c : (float3)(0.0f);
+    if (ls.at_infinity) return bd_visible_inf(s, z->p, z->ng, ls.wi, rays) ? c : (float3)(0.0f);
+    return bd_visible(s, z->p, z->ng, ls.lp, ls.ln, rays) ? c : (float3)(0.0f);
 }
 
 /* s, t >= 2: connects camera vertex z with light vertex y (visibility included). */
