@@ -62,7 +62,7 @@ std::string kinds_summary(const std::vector<std::string>& names, const std::vect
 std::vector<double> adapt_weights(const std::vector<double>& w, const std::vector<KindTotals>& k, double rate,
                                   double floor);
 
-RenderStats render_pssmlt(RenderContext& ctx, Film& film);
+RenderStats render_pssmlt(RenderContext& ctx, Film& film);  // also --integrator mmlt
 RenderStats render_pmc(RenderContext& ctx, Film& film);
 
 }  // namespace mlt

@@ -310,7 +310,3 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
 }
 
 }  // namespace mlt
-
-namespace mlt {
-RenderStats render_mmlt(RenderContext& ctx, Film& film) { return render_pssmlt(ctx, film); }
-}  // namespace mlt

@@ -263,10 +263,9 @@ RenderStats render(RenderContext& ctx, Film& film) {
     const std::string& i = ctx.settings.integrator;
     film.filter = make_filter(ctx.settings.filter);
     if (i == "pt") return render_pt(ctx, film);
-    if (i == "pssmlt") return render_pssmlt(ctx, film);
+    if (i == "pssmlt" || i == "mmlt") return render_pssmlt(ctx, film);  // MMLT runs on the PSSMLT chains (pssmlt.cpp)
     if (i == "pmc") return render_pmc(ctx, film);
     if (i == "bdpt") return render_bdpt(ctx, film);
-    if (i == "mmlt") return render_mmlt(ctx, film);
     throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt or pmc");
 }
 

@@ -83,7 +83,6 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
 
 RenderStats render_pt(RenderContext& ctx, Film& film);
 RenderStats render_bdpt(RenderContext& ctx, Film& film);
-RenderStats render_mmlt(RenderContext& ctx, Film& film);
 
 // Renders with settings.integrator; dispatches to the integrators.
 RenderStats render(RenderContext& ctx, Film& film);
