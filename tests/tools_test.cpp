@@ -6,8 +6,11 @@
 #include <fstream>
 #include <sstream>
 
+#include <sys/wait.h>
+
 #include "common.h"
 #include "error_log.h"
+#include "metrics.h"
 
 using namespace mlt;
 
@@ -93,6 +96,41 @@ TEST(Tools, ReferenceVarianceMatchesTheSpreadOfIndependentReferences) {
     std::printf("mean (A - B)^2 / mean (var A + var B) = %.3f\n", d2 / v);
     EXPECT_GT(d2 / v, 0.7);
     EXPECT_LT(d2 / v, 1.4);
+    // `compare A B --variance varB` takes B's share out of A's relMSE: what is
+    // left estimates A's own, which A's variance gives too. The 6% of each
+    // mean above doubles in the subtraction, and relMSE divides by the noisy
+    // B^2 (pixels B overestimates weigh less): [0.5, 1.6].
+    std::string out = mlt_test::run_mlt("compare " + a + " " + b + " --variance " + vb, &rc);
+    ASSERT_EQ(rc, 0) << out;
+    double left = 0, adds = 0;
+    size_t at = out.find("relMSE less the reference's own noise");
+    ASSERT_NE(at, std::string::npos) << out;
+    ASSERT_EQ(std::sscanf(out.c_str() + at, "relMSE less the reference's own noise %lf (the reference adds %lf)", &left,
+                          &adds), 2)
+        << out;
+    double own = reference_rel_mse(ia, xa);
+    std::printf("compare: %.4g left after the reference's %.4g; A's own from its variance %.4g\n", left, adds, own);
+    EXPECT_GT(left / own, 0.5);
+    EXPECT_LT(left / own, 1.6);
+    out = mlt_test::run_mlt("compare " + a + " " + b + " --variance " + mlt_test::scene_path("cornell.gltf"), &rc);
+    EXPECT_EQ(WEXITSTATUS(rc), 1) << "a variance that is not an image: " << out;
+}
+
+// bdpt makes references too (independent samples); a chain integrator does not.
+TEST(Tools, ReferenceTakesPtOrBdpt) {
+    int rc = 0;
+    std::string out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
+                                            " --integrator bdpt --width 16 --height 16 --spp 16 --parts 2 --quiet -o " +
+                                            mlt_test::tmp_path("ref_bdpt.exr"),
+                                        &rc);
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("in 2 parts"), std::string::npos) << out;
+    out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
+                                " --integrator pssmlt --width 16 --height 16 --spp 16 --quiet -o " +
+                                mlt_test::tmp_path("ref_pssmlt.exr"),
+                            &rc);
+    EXPECT_EQ(WEXITSTATUS(rc), 1) << out;
+    EXPECT_NE(out.find("expected pt or bdpt"), std::string::npos) << out;
 }
 
 TEST(Tools, BenchReportsEveryFigure) {

@@ -36,9 +36,11 @@ static const char* kUsage =
     "       mlt devices                        list OpenCL devices\n"
     "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
-    "       mlt compare IMAGE REFERENCE        relMSE, RMSE, MAPE and mean luminance against a reference\n"
+    "       mlt compare IMAGE REFERENCE [--variance VAR.exr]\n"
+    "                                          relMSE, RMSE, MAPE and mean luminance against a reference; with the\n"
+    "                                          reference's variance, also relMSE less the reference's own noise\n"
     "       mlt reference SCENE -o REF.exr [--time S | --spp N] [--parts N] [--variance VAR.exr] [render options]\n"
-    "                                          a long path-traced reference in N independent parts [2]; their\n"
+    "                                          a long pt (or --integrator bdpt) reference in N independent parts [2]; their\n"
     "                                          spread estimates its remaining relMSE and, with --variance, the\n"
     "                                          variance of every pixel\n"
     "\n"
@@ -133,16 +135,36 @@ static int cmd_bench(int argc, char** argv) {
 }
 
 static int cmd_compare(int argc, char** argv) {
-    if (argc != 4) usage_error("compare needs IMAGE and REFERENCE");
+    std::string var_path;
+    std::vector<std::string> files;
+    for (int i = 2; i < argc; ++i) {
+        std::string a = argv[i];
+        if (a == "--variance") {
+            if (i + 1 >= argc) usage_error("--variance needs a value");
+            var_path = argv[++i];
+        } else if (!a.empty() && a[0] == '-') usage_error("unknown compare option " + a);
+        else files.push_back(a);
+    }
+    if (files.size() != 2) usage_error("compare needs IMAGE and REFERENCE");
     int w1, h1, w2, h2;
-    auto a = read_image(argv[2], &w1, &h1);
-    auto b = read_image(argv[3], &w2, &h2);
+    auto a = read_image(files[0], &w1, &h1);
+    auto b = read_image(files[1], &w2, &h2);
     if (w1 != w2 || h1 != h2)
-        throw InputError(std::string(argv[2]) + " is " + std::to_string(w1) + "x" + std::to_string(h1) + " but " + argv[3] +
-                         " is " + std::to_string(w2) + "x" + std::to_string(h2));
+        throw InputError(files[0] + " is " + std::to_string(w1) + "x" + std::to_string(h1) + " but " + files[1] + " is " +
+                         std::to_string(w2) + "x" + std::to_string(h2));
     ImageError e = image_error(a, b);
     std::printf("relMSE %.6g  RMSE %.6g  MAPE %.6g  mean luminance %.6g vs %.6g (%+.3f%%)\n", e.rel_mse, e.rmse, e.mape,
                 e.mean_lum, e.ref_mean_lum, 100.0 * (e.mean_lum / e.ref_mean_lum - 1.0));
+    if (!var_path.empty()) {
+        // The image and the reference are independent, so E[(x - r)^2] is the
+        // image's own error plus the reference's variance: subtract the latter
+        // (its per-pixel estimate from `mlt reference --variance`).
+        int w3, h3;
+        auto v = read_image(var_path, &w3, &h3);
+        if (w3 != w2 || h3 != h2) throw InputError(var_path + " is not the size of the reference " + files[1]);
+        double ref = reference_rel_mse(b, v);
+        std::printf("relMSE less the reference's own noise %.6g (the reference adds %.3g)\n", e.rel_mse - ref, ref);
+    }
     return 0;
 }
 
@@ -255,7 +277,10 @@ static Prepared prepare(const RenderSettings& st) {
 }
 
 static int cmd_reference(RenderSettings st) {
-    st.integrator = "pt";
+    // A reference is made of independent samples: the path tracer, or the
+    // bidirectional one where pt cannot find the light (caustics seen through glass).
+    if (st.integrator != "pt" && st.integrator != "bdpt")
+        throw InputError("reference: --integrator '" + st.integrator + "': expected pt or bdpt (independent samples)");
     if (st.time_limit <= 0 && st.spp <= 0) st.time_limit = 600;
     const int parts = st.reference_parts;
     Prepared p = prepare(st);
@@ -295,11 +320,8 @@ static int cmd_reference(RenderSettings st) {
     write_image(st.output, p.scene.camera.width, p.scene.camera.height, img, st.display);
     std::printf("reference %s: %.1f s, %llu samples in %zu parts\n", st.output.c_str(), total.seconds, total.samples, m);
     if (m > 1) {
-        // relMSE's expectation against the true image is its mean of var / (r^2 + 0.01).
-        double e = 0;
-        for (size_t i = 0; i < img.size(); ++i) e += var[i] / ((double)img[i] * img[i] + 0.01);
         std::printf("estimated remaining relMSE of the reference: %.3g (from the variance between its %zu parts)\n",
-                    e / img.size(), m);
+                    reference_rel_mse(img, var), m);
         if (!st.variance_out.empty()) {
             write_image(st.variance_out, p.scene.camera.width, p.scene.camera.height, var);
             std::printf("variance of the reference per pixel and channel: %s\n", st.variance_out.c_str());

@@ -31,4 +31,12 @@ ImageError image_error(const std::vector<float>& x, const std::vector<float>& r)
     return e;
 }
 
+double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var) {
+    if (r.size() != var.size()) throw InputError("reference and its variance differ in size");
+    // relMSE's expectation against the true image: the mean of var / (r^2 + 0.01).
+    double e = 0;
+    for (size_t i = 0; i < r.size(); ++i) e += var[i] / ((double)r[i] * r[i] + 0.01);
+    return r.empty() ? 0.0 : e / r.size();
+}
+
 }  // namespace mlt

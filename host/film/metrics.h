@@ -14,5 +14,8 @@ struct ImageError {
 // x and r: linear rgb, 3 floats per pixel, same size.
 ImageError image_error(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
+// What a reference r with per-pixel, per-channel variance var adds to the
+// expected relMSE of any independent image measured against it.
+double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var);
 
 }  // namespace mlt
