@@ -258,3 +258,80 @@ TEST(Bdpt, PunctualLightsAndMirror) {
             if (mirror_wall) EXPECT_NEAR(lum[1] / lum[0], 1.0, 0.05) << "light kind " << kind;
         }
 }
+
+// The MIS weights of one path sum to 1 (kernels/tests/bdpt_test.cl,
+// bd_mis_check): for 2^16 random paths of each depth 1-5, sampled by a random
+// strategy, bd_strategy's weight equals the power-heuristic weight computed
+// from scratch from the path's vertices, whose weights over all strategies
+// sum to 1. A box with a diffuse floor and wall, a glossy metal wall
+// (roughness 0.6), a rough glass panel (roughness 0.6, transmission through
+// a GGX lobe) and an area light: every vertex non-delta, so every strategy
+// is possible. Left out: paths through a corner, where a vertex lies less
+// than 0.02 above the previous one's surface (300 times the rays' origin
+// offset of 6e-5 here; at most 1 in 8 paths): the hit positions the explicit
+// weight uses and the ray directions and distances of the walk differ there
+// by offset / height in the pdfs. Tolerance: 2e-3 absolute on the weight
+// (observed: within 3e-5 on depth 1, which has no BSDF pdf; elsewhere up to
+// 1.1e-3, falling as 1 / height, as the offsets predict). Checked against
+// injected faults: dropping the light vertex's dvc term from a connection
+// puts 20-40% of paths of depth 3-5 off (by up to 0.95), scaling the dvc
+// recursion by 1.2 puts 40-70% of depth 2-5 off (by up to 0.18).
+TEST(Bdpt, MisWeightsOfOnePathSumToOne) {
+    mlt_test::ensure_tmp_dir();
+    MiniGltf g;
+    int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+    int metal = g.add_material("[0.9,0.8,0.6,1]", "1", "0.6");
+    int glass = g.add_material_json(
+        "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,1,1,1],\"metallicFactor\":0,\"roughnessFactor\":0.6},"
+        "\"extensions\":{\"KHR_materials_transmission\":{\"transmissionFactor\":1}}}");
+    int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", 10);
+    g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);
+    g.add_quad({-2, 0, -2}, {2, 0, -2}, {2, 3, -2}, {-2, 3, -2}, {0, 0, 1}, metal);
+    g.add_quad({-2, 0, -2}, {-2, 3, -2}, {-2, 3, 2}, {-2, 0, 2}, {1, 0, 0}, white);
+    g.add_quad({0.8f, 0, -1}, {0.8f, 1.6f, -1}, {0.8f, 1.6f, 1}, {0.8f, 0, 1}, {-1, 0, 0}, glass);
+    g.add_quad({-0.7f, 2.4f, -0.7f}, {-0.7f, 2.4f, 0.7f}, {0.7f, 2.4f, 0.7f}, {0.7f, 2.4f, -0.7f}, {0, -1, 0}, light);
+    g.set_camera({0, 1.2f, 4}, 0.9f);
+    std::string path = mlt_test::tmp_path("mis_box.gltf");
+    std::ofstream(path) << g.json();
+    auto ls = mlt_test::load(path, 32, 32);
+    Device& dev = mlt_test::device();
+    const size_t n = 1 << 17;
+    for (int depth = 1; depth <= 5; ++depth) {
+        SceneInfo si = make_scene_info(ls.scene, ls.bvh, depth, 1000, make_filter("box"));
+        GpuScene gs(dev, ls.scene, ls.bvh, si);
+        Program& prog = dev.program("tests/bdpt_test.cl", program_defines(ls.scene, false));
+        cl_kernel k = prog.kernel("bd_mis_check");
+        Buffer out = dev.alloc(n * 4 * sizeof(float), nullptr, "mis");
+        cl_uint i = gs.bind(k, 0);
+        set_arg(k, i++, out);
+        set_arg(k, i++, (cl_uint)(7 + depth));
+        set_arg(k, i++, (cl_int)depth);
+        dev.run(k, n);
+        std::vector<float> r(n * 4);
+        dev.read(out, r.data(), r.size() * sizeof(float));
+        size_t paths = 0, off = 0, worst_at = 0, corner = 0;
+        double worst = 0;
+        std::vector<size_t> per_s(depth + 2, 0);
+        for (size_t j = 0; j < n; ++j) {
+            float wp = r[4 * j], we = r[4 * j + 1];
+            if (wp < 0) continue;
+            if (r[4 * j + 3] < 0.02f) { ++corner; continue; }
+            ++paths;
+            ++per_s[(int)r[4 * j + 2]];
+            ASSERT_TRUE(std::isfinite(wp) && std::isfinite(we)) << "path " << j;
+            ASSERT_GE(wp, 0.0f);
+            ASSERT_LE(wp, 1.0f + 1e-4f);
+            double e = std::fabs((double)wp - we);
+            if (e > 2e-3) ++off;
+            if (e > worst) { worst = e; worst_at = j; }
+        }
+        std::printf("depth %d: %zu paths (%zu through corners left out), %zu off by > 2e-3, worst %.2e (s=%d: %.5f vs %.5f); "
+                    "per s:", depth, paths, corner, off, worst, (int)r[4 * worst_at + 2], r[4 * worst_at], r[4 * worst_at + 1]);
+        for (size_t c : per_s) std::printf(" %zu", c);
+        std::printf("\n");
+        // s = 0 must hit the light by BSDF sampling: the rarest.
+        for (int s = 0; s <= depth + 1; ++s) EXPECT_GT(per_s[s], s == 0 ? 20u : 500u) << "depth " << depth << " s=" << s;
+        EXPECT_EQ(off, 0u) << "depth " << depth;
+        EXPECT_LT(corner, paths / 8) << "depth " << depth;
+    }
+}
