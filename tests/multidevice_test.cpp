@@ -80,3 +80,67 @@ TEST(MultiDevice, PmcWeighsGenerationsBySeeds) {
 }
 
 }  // namespace
+
+namespace {
+
+struct DeviceStat {
+    double share = 0, busy = 0, idle = 0;
+};
+
+// A 3 s furnace render on the two PoCL devices, device 1 made `slow` times
+// slower (MLT_SLOW_DEVICE); its per-device statistics and image mean.
+std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, double* mean) {
+    mlt_test::ensure_tmp_dir();
+    std::string out = mlt_test::tmp_path("balance_" + integrator + ".exr"), json = mlt_test::tmp_path("balance.json");
+    std::remove(json.c_str());
+    char env[128];
+    std::snprintf(env, sizeof env, "POCL_DEVICES='pthread basic' MLT_SLOW_DEVICE=1:%g", slow);
+    int rc = 0;
+    std::string log = mlt_test::run_mlt("render " + mlt_test::scene_path("furnace.gltf") +
+                                            " --width 24 --height 24 --time 3 --max-depth 64 --device all --quiet "
+                                            "--integrator " + integrator + " -o " + out + " --stats " + json,
+                                        &rc, env);
+    EXPECT_EQ(rc, 0) << log;
+    int w = 0, h = 0;
+    auto img = mlt::read_image(out, &w, &h);
+    *mean = 0;
+    for (float v : img) *mean += v / img.size();
+    std::ifstream f(json);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    std::string s = ss.str();
+    std::vector<DeviceStat> r;
+    for (size_t pos = s.find("{\"device\": "); pos != std::string::npos; pos = s.find("{\"device\": ", pos + 1)) {
+        auto num = [&](const char* key) { return std::atof(s.c_str() + s.find(key, pos) + std::strlen(key)); };
+        r.push_back({num("\"share\": "), num("\"busy_fraction\": "), num("\"idle_at_end_seconds\": ")});
+    }
+    EXPECT_EQ(r.size(), 2u) << s;
+    return r;
+}
+
+// Balance with unequal devices: each device pulls work as it finishes
+// (samples) or runs its own chains until the shared stop, so its share
+// follows its throughput: made 4 times slower, device 1's share falls (to
+// well under its share at full speed), both stay busy (>= 70% of the render;
+// observed 90-100%), neither idles at the end more than about one flush
+// interval (1 s), and the image is still the furnace value (3%: a 3 s render).
+class Balance : public ::testing::TestWithParam<const char*> {};
+TEST_P(Balance, SharesFollowThroughput) {
+    double mean_fast = 0, mean_slow = 0;
+    auto fast = balance_run(GetParam(), 1, &mean_fast);
+    auto slow = balance_run(GetParam(), 4, &mean_slow);
+    ASSERT_EQ(fast.size(), 2u);
+    ASSERT_EQ(slow.size(), 2u);
+    std::printf("%s: device 1 share %.3f at full speed, %.3f at 1/4; busy %.2f / %.2f, idle at end %.2f / %.2f s\n",
+                GetParam(), fast[1].share, slow[1].share, slow[0].busy, slow[1].busy, slow[0].idle, slow[1].idle);
+    EXPECT_LT(slow[1].share, 0.75 * fast[1].share);
+    for (int d = 0; d < 2; ++d) {
+        EXPECT_GE(slow[d].busy, 0.7) << "device " << d;
+        EXPECT_LE(slow[d].idle, 1.2) << "device " << d;
+    }
+    EXPECT_NEAR(mean_slow, 2.0, 0.06);
+    EXPECT_NEAR(mean_fast, 2.0, 0.06);
+}
+INSTANTIATE_TEST_SUITE_P(Integrators, Balance, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc"));
+
+}  // namespace

@@ -38,6 +38,14 @@ void ChainRunShared::set_population(ChainPipeline& cp, int n) {
     population += n;
 }
 
+double ChainRunShared::launched(int di, double work, double seconds) {
+    seconds += throttle_device(di, seconds);
+    std::lock_guard<std::mutex> lk(mu);
+    tally[di].work += work;
+    tally[di].busy += seconds;
+    return seconds;
+}
+
 void ChainRunShared::finish_device(ChainPipeline& cp) {
     unsigned lr = cp.longest_rejection_run();
     std::lock_guard<std::mutex> lk(mu);
@@ -60,6 +68,7 @@ RenderStats ChainRunShared::stats(const std::string& integrator, const std::stri
     rs.build_cached = build_cached;
     rs.interrupted = interrupt_flag().load();
     rs.error = error;
+    rs.devices = tally;
     return rs;
 }
 
@@ -72,12 +81,18 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
     std::vector<std::thread> threads;
     std::vector<std::string> errors(ctx.devices.size());
     std::atomic<int> running{(int)ctx.devices.size()};
+    sh.tally.clear();
+    for (Device* d : ctx.devices) sh.tally.push_back(DeviceTally{d->info().name});
     for (size_t d = 0; d < ctx.devices.size(); ++d)
         threads.emplace_back([&, d] {
             try {
                 body((int)d, *ctx.devices[d]);
             } catch (const std::exception& e) {
                 errors[d] = e.what();
+            }
+            {
+                std::lock_guard<std::mutex> lk(sh.mu);
+                sh.tally[d].end = sh.elapsed();
             }
             --running;
         });

@@ -30,6 +30,7 @@ struct ChainRunShared {
     unsigned long long budget = 0;         // path evaluations allowed (0: until time/interrupt)
     std::atomic<unsigned long long> spent{0};
     double progress = 0;
+    std::vector<DeviceTally> tally;        // per device (run_on_devices sizes it)
 
     double elapsed() const;
     bool out_of_time(const RenderSettings& st) const;
@@ -39,6 +40,9 @@ struct ChainRunShared {
     std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev, int di);
     // Allocates the population of a pipeline and records its size.
     void set_population(ChainPipeline& cp, int n);
+    // Device di did `work` paths in a launch of `seconds` (plus any injected
+    // slowness, which it sleeps here); returns the launch's seconds with it.
+    double launched(int di, double work, double seconds);
     // At a device's end: adds its rays and its longest rejection run.
     void finish_device(ChainPipeline& cp);
     // The common part of the integrators' RenderStats.

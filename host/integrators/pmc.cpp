@@ -97,7 +97,9 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         bool cut = false;
         for (unsigned g = 0; !cut; ++g) {
             if (g > 0 && sh.out_of_time(st)) break;  // at least one generation
+            auto tb = std::chrono::steady_clock::now();
             std::vector<float> f = cp.bootstrap(g, 0, nseed);
+            sh.launched(di, nseed, std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count());
             sh.spent += nseed;
             std::vector<double> e(nseed);
             double total = 0;
@@ -119,8 +121,11 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                         unsigned long long left = sh.budget > sh.spent.load() ? sh.budget - sh.spent.load() : 0;
                         k = (int)std::clamp<unsigned long long>((left + m - 1) / m, 1, (unsigned long long)k);
                     }
+                    auto tr = std::chrono::steady_clock::now();
                     cp.run(m, k, (float)(ed / L));
                     dev.finish();
+                    sh.launched(di, (double)m * k,
+                                std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count());
                     l += k;
                     steps_done += (unsigned long long)m * k;
                     sh.spent += (unsigned long long)m * k;

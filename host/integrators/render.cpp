@@ -65,6 +65,41 @@ void print_progress(double f, double secs) {
     std::fflush(stderr);
 }
 
+double throttle_device(int index, double launch_seconds) {
+    static const std::pair<int, double> slow = [] {
+        const char* e = std::getenv("MLT_SLOW_DEVICE");
+        int i = -1;
+        double f = 1;
+        if (e && std::sscanf(e, "%d:%lf", &i, &f) != 2) i = -1;
+        return std::make_pair(i, f);
+    }();
+    if (index != slow.first || !(slow.second > 1) || !(launch_seconds > 0)) return 0;
+    // Not the device's first launch: PoCL compiles the kernels then, and a
+    // slower device would not compile slower.
+    static std::atomic<int> launches{0};
+    if (launches++ == 0) return 0;
+    double extra = (slow.second - 1) * launch_seconds;
+    std::this_thread::sleep_for(std::chrono::duration<double>(extra));
+    return extra;
+}
+
+// Share of the work, busy fraction and idle time at the end per device.
+static std::string device_lines(const std::vector<DeviceTally>& devs, double seconds) {
+    double total = 0;
+    for (auto& d : devs) total += d.work;
+    std::string out;
+    char buf[256];
+    for (size_t i = 0; i < devs.size(); ++i) {
+        const DeviceTally& d = devs[i];
+        double idle = d.end < 0 ? seconds : std::max(0.0, seconds - d.end);
+        std::snprintf(buf, sizeof buf, "  device %zu (%s): share %.3f, busy %.0f%%, idle at the end %.2f s\n", i,
+                      d.name.c_str(), total > 0 ? d.work / total : 0.0, seconds > 0 ? 100.0 * d.busy / seconds : 0.0,
+                      idle);
+        out += buf;
+    }
+    return out;
+}
+
 std::string RenderStats::summary() const {
     char buf[512];
     double s = seconds > 0 ? seconds : 1e-9;
@@ -72,7 +107,12 @@ std::string RenderStats::summary() const {
     std::snprintf(buf, sizeof buf, "%s: %.2f s, %llu %s (%.3g %s/s), %llu rays (%.3g rays/s), program %.2f s%s%s",
                   integrator.c_str(), seconds, samples, unit, samples / s, unit, rays, rays / s, build_seconds,
                   build_cached ? " (cached)" : "", interrupted ? ", interrupted" : "");
-    return buf;
+    std::string out = buf;
+    if (devices.size() > 1) {
+        std::string lines = device_lines(devices, seconds);
+        out += "\n" + lines.substr(0, lines.size() - 1);
+    }
+    return out;
 }
 
 std::string RenderStats::json() const {
@@ -82,6 +122,19 @@ std::string RenderStats::json() const {
       << ",\n  \"samples\": " << samples << ",\n  \"uniform_samples\": " << uniform_samples << ",\n  \"rays\": " << rays
       << ",\n  \"interrupted\": " << (interrupted ? "true" : "false");
     if (!extra_json.empty()) o << ",\n" << extra_json;
+    if (!devices.empty()) {
+        double total = 0;
+        for (auto& d : devices) total += d.work;
+        o << ",\n  \"device_stats\": [";
+        for (size_t i = 0; i < devices.size(); ++i) {
+            const DeviceTally& d = devices[i];
+            o << (i ? ", " : "") << "{\"device\": " << i << ", \"name\": \"" << d.name << "\", \"work\": " << d.work
+              << ", \"share\": " << (total > 0 ? d.work / total : 0.0) << ", \"busy_seconds\": " << d.busy
+              << ", \"busy_fraction\": " << (seconds > 0 ? d.busy / seconds : 0.0)
+              << ", \"idle_at_end_seconds\": " << (d.end < 0 ? seconds : std::max(0.0, seconds - d.end)) << "}";
+        }
+        o << "]";
+    }
     o << "\n}\n";
     return o.str();
 }
@@ -105,9 +158,11 @@ struct SampleShared {
     bool build_cached = true;
     size_t scratch_bytes = 0;       // device scratch per device (bdpt's light vertices)
     std::string error;
+    std::vector<DeviceTally> tally;
 };
 
-void sample_device_loop(RenderContext& ctx, Device& dev, SampleShared& sh, const SampleIntegrator& integ) {
+void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const SampleIntegrator& integ) {
+    Device& dev = *ctx.devices[di];
     const Scene& s = ctx.scene;
     FilterSpec filt = make_filter(ctx.settings.filter);
     SceneInfo si = make_scene_info(s, ctx.bvh, ctx.settings.max_depth, ctx.settings.rr_depth, filt);
@@ -168,7 +223,13 @@ void sample_device_loop(RenderContext& ctx, Device& dev, SampleShared& sh, const
         pass.run((unsigned)first, n);
         dev.finish();
         double dt = since(t0);
+        dt += throttle_device(di, dt);
         pending += n;
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            sh.tally[di].work += (double)n * (double)npix;
+            sh.tally[di].busy += dt;
+        }
         // Aim for passes of ~0.25 s so stop requests and the time limit are honoured promptly;
         // the 32-bit ray counter bounds a flush (max_pending samples per pixel).
         if (dt < 0.1 && spp_pass < 64 && spp_pass < integ.max_pending) spp_pass *= 2;
@@ -176,6 +237,8 @@ void sample_device_loop(RenderContext& ctx, Device& dev, SampleShared& sh, const
         if (since(last_flush) > 1.0 || pending + spp_pass > integ.max_pending) flush();
     }
     flush();
+    std::lock_guard<std::mutex> lk(sh.mu);
+    sh.tally[di].end = sh.clock.elapsed();
 }
 
 }  // namespace
@@ -186,13 +249,14 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     const auto& st = ctx.settings;
     sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 ? 0ull : 16ull);
     sh.time_limit = st.time_limit;
+    for (Device* d : ctx.devices) sh.tally.push_back(DeviceTally{d->info().name});
     std::vector<std::thread> threads;
     std::vector<std::string> errors(ctx.devices.size());
     std::atomic<int> running{(int)ctx.devices.size()};
     for (size_t d = 0; d < ctx.devices.size(); ++d) {
         threads.emplace_back([&, d] {
             try {
-                sample_device_loop(ctx, *ctx.devices[d], sh, integ);
+                sample_device_loop(ctx, (int)d, sh, integ);
             } catch (const std::exception& e) {
                 errors[d] = e.what();
                 sh.stop = true;
@@ -227,6 +291,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     rs.build_seconds = sh.build_seconds;
     rs.build_cached = sh.build_cached;
     rs.interrupted = interrupt_flag().load();
+    rs.devices = sh.tally;
     for (auto& e : errors)
         if (!e.empty()) rs.error = e;
     film.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;

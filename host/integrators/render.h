@@ -15,6 +15,20 @@
 
 namespace mlt {
 
+// One device's part of a render (--stats "device_stats", and the summary
+// when several devices share it).
+struct DeviceTally {
+    std::string name;
+    double work = 0;       // pixel samples (pt, bdpt) or mutations and bootstrap paths (chains) it did
+    double busy = 0;       // seconds in its launches
+    double end = -1;       // render-clock second it finished its last launch (-1: never started)
+};
+
+// Injected slowness for the balance tests: MLT_SLOW_DEVICE="INDEX:FACTOR"
+// makes device INDEX take FACTOR times as long per launch after its first
+// (it sleeps the difference after each). Returns the seconds slept.
+double throttle_device(int index, double launch_seconds);
+
 struct RenderStats {
     std::string integrator;
     double seconds = 0;               // wall time of the render loop
@@ -31,6 +45,7 @@ struct RenderStats {
     std::string warning;              // a finished render a person should know about (no light reached the view)
     std::string extra_json;           // integrator-specific statistics (JSON object members)
     std::string extra_text;           // the same for people (printed after the summary)
+    std::vector<DeviceTally> devices; // per device: share, busy time, end (with several devices)
     std::string summary() const;
     std::string json() const;
 };
