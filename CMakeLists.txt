@@ -23,6 +23,9 @@ set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRE
 find_package(TinyGLTF REQUIRED)
 find_package(GTest REQUIRED)
 find_package(Threads REQUIRED)
+# MPI is optional: found (Debian's openmpi-bin, libopenmpi-dev) → `mpirun -np N
+# mlt render ...` renders one image over N ranks (host/dist/cluster.h).
+find_package(MPI COMPONENTS CXX)
 
 # Kernel sources are embedded into the library at build time.
 file(GLOB_RECURSE MLT_KERNEL_FILES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/kernels/*.cl ${CMAKE_SOURCE_DIR}/kernels/*.h)
@@ -35,17 +38,25 @@ add_custom_command(
 
 # host/: app/ (the mlt command, bench), scene/ (glTF, lights, environment, BVH),
 # device/ (OpenCL devices, programs, the scene's buffers), film/ (film, image
-# output, error metrics), integrators/ (pt, pssmlt, pmc and the chain pipeline).
+# output, error metrics), integrators/ (pt, bdpt, pssmlt, mmlt, pmc and the
+# chain pipeline), dist/ (one render over MPI ranks).
 file(GLOB_RECURSE MLT_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/host/*.cpp)
 list(REMOVE_ITEM MLT_LIB_SOURCES ${CMAKE_SOURCE_DIR}/host/app/cli.cpp)
 add_library(mlt_lib STATIC ${MLT_LIB_SOURCES} ${MLT_EMBEDDED})
 target_include_directories(mlt_lib PUBLIC ${CMAKE_SOURCE_DIR}/host ${CMAKE_SOURCE_DIR}/host/app
                            ${CMAKE_SOURCE_DIR}/host/scene ${CMAKE_SOURCE_DIR}/host/device ${CMAKE_SOURCE_DIR}/host/film
-                           ${CMAKE_SOURCE_DIR}/host/integrators ${CMAKE_SOURCE_DIR}/kernels)
+                           ${CMAKE_SOURCE_DIR}/host/integrators ${CMAKE_SOURCE_DIR}/host/dist ${CMAKE_SOURCE_DIR}/kernels)
 target_compile_definitions(mlt_lib PUBLIC CL_TARGET_OPENCL_VERSION=120)
 target_compile_definitions(mlt_lib PRIVATE MLT_SOURCE_DIR_STR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(mlt_lib PUBLIC OpenCL::OpenCL embree OpenImageIO::OpenImageIO TinyGLTF::TinyGLTF Threads::Threads)
 target_compile_options(mlt_lib PRIVATE -Wall -Wextra -Wno-unused-parameter)
+if(MPI_CXX_FOUND)
+  target_compile_definitions(mlt_lib PUBLIC MLT_HAVE_MPI=1)
+  target_link_libraries(mlt_lib PUBLIC MPI::MPI_CXX)
+  message(STATUS "MPI found: mlt renders over MPI ranks")
+else()
+  message(STATUS "MPI not found: mlt runs as one process")
+endif()
 
 add_executable(mlt host/app/cli.cpp)
 target_link_libraries(mlt PRIVATE mlt_lib)

@@ -9,6 +9,7 @@ PACKAGES=(
   build-essential cmake ninja-build pkg-config
   pocl-opencl-icd ocl-icd-opencl-dev opencl-headers opencl-clhpp-headers clinfo
   libembree-dev libopenimageio-dev openimageio-tools libtinygltf-dev nlohmann-json3-dev libgtest-dev
+  openmpi-bin libopenmpi-dev
   python3
 )
 TOOL_PACKAGES=(python3-matplotlib)

@@ -13,6 +13,7 @@
 
 #include "bench.h"
 #include "bvh.h"
+#include "cluster.h"
 #include "device.h"
 #include "film.h"
 #include "error_log.h"
@@ -93,6 +94,8 @@ static const char* kUsage =
 
 [[noreturn]] static void usage_error(const std::string& msg) {
     std::fprintf(stderr, "mlt: %s\n(run 'mlt --help' for usage)\n", msg.c_str());
+    // Under mpirun: exit without MPI_Finalize, so the launcher ends the other
+    // ranks too (they parse the same command line and stop here as well).
     std::exit(2);
 }
 
@@ -261,17 +264,22 @@ static Prepared prepare(const RenderSettings& st) {
     lo.height = st.height;
     Prepared p{load_gltf(st.scene, lo), {}, {}, {}};
     light_scene(p.scene, st.env);
-    for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+    // Under mpirun every rank loads the same scene: rank 0 speaks for them.
+    const bool speak = Cluster::instance().rank() == 0;
+    if (speak)
+        for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
     for (int i : parse_device_list(st.devices, (int)infos.size())) {
         p.owned.push_back(std::make_unique<Device>(infos[i]));
         p.devs.push_back(p.owned.back().get());
     }
+    if (!speak) return p;
     std::fprintf(stderr, "%s: %zu triangles, %zu lights, %zu BVH nodes (depth %d, %.3f s), %dx%d on", st.scene.c_str(),
                  p.scene.tris.size(), p.scene.lights.size(), p.bvh.nodes.size(), p.bvh.depth, p.bvh.build_seconds,
                  p.scene.camera.width, p.scene.camera.height);
     for (auto* d : p.devs) std::fprintf(stderr, " [%s]", d->info().name.c_str());
+    if (Cluster::instance().active()) std::fprintf(stderr, " x %d ranks", Cluster::instance().size());
     std::fprintf(stderr, "\n");
     return p;
 }
@@ -330,7 +338,11 @@ static int cmd_reference(RenderSettings st) {
     return 0;
 }
 
-static int cmd_render(const RenderSettings& st) {
+static int cmd_render(RenderSettings st) {
+    // Under mpirun every rank renders its share (its seed, its part of
+    // --spp) and rank 0 writes the merged image (host/dist/cluster.h).
+    Cluster& cluster = Cluster::instance();
+    cluster.split(st);
     Prepared p = prepare(st);
     const Scene& scene = p.scene;
     std::vector<Device*>& devs = p.devs;
@@ -339,20 +351,30 @@ static int cmd_render(const RenderSettings& st) {
     Film film(scene.camera.width, scene.camera.height);
     RenderContext ctx{scene, bvh, st, devs, st.progress ? ProgressFn(print_progress) : ProgressFn()};
     std::unique_ptr<ErrorLog> log;
-    if (!st.reference.empty()) {
-        log = std::make_unique<ErrorLog>(st.reference, scene.camera.width, scene.camera.height, st.log_every, st.log_csv);
-        ctx.log = log.get();
+    const bool logging = !st.reference.empty();
+    if (logging) {
+        if (cluster.rank() == 0)
+            log = std::make_unique<ErrorLog>(st.reference, scene.camera.width, scene.camera.height, st.log_every,
+                                             st.log_csv);
     } else if (!st.log_csv.empty()) {
         throw InputError("--log needs --reference");
     }
+    if (cluster.active()) {
+        ctx.peers = &cluster;
+        cluster.begin(logging, log.get(), st.log_every, st.time_limit, (size_t)scene.camera.width * scene.camera.height * 3);
+    } else {
+        ctx.log = log.get();
+    }
     RenderStats rs = render(ctx, film);
     if (st.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
+    std::vector<float> img = film.image();
+    cluster.finish(rs, img);
+    if (cluster.rank() != 0) return 0;
     if (log)
         std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance): %s  [logging took %.3f s]\n",
                     log->last_line().c_str(), log->seconds_spent());
     bool have_image = rs.samples > 0 || rs.uniform_samples > 0;
     if (have_image) {
-        std::vector<float> img = film.image();
         // One behaviour for every integrator where no light reaches the view:
         // the black image, exit 0, and a warning.
         bool black = std::all_of(img.begin(), img.end(), [](float v) { return v == 0.0f; });
@@ -379,7 +401,13 @@ static int cmd_render(const RenderSettings& st) {
     return 0;
 }
 
-int main(int argc, char** argv) {
+static int run(int argc, char** argv) {
+    // Under mpirun a failure on one rank reaches every rank (Cluster::fail);
+    // rank 0 prints it, naming the rank.
+    auto report = [](const char* kind, const char* what) {
+        std::string msg = Cluster::instance().fail(what);
+        if (!msg.empty()) std::fprintf(stderr, "mlt: %s: %s\n", kind, msg.c_str());
+    };
     try {
         std::string cmd = argc > 1 ? argv[1] : "render";
         if (cmd == "devices") return cmd_devices();
@@ -390,13 +418,20 @@ int main(int argc, char** argv) {
         if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
         return cmd_render(parse_render(argc, argv, 1));
     } catch (const InputError& e) {
-        std::fprintf(stderr, "mlt: error: %s\n", e.what());
+        report("error", e.what());
     } catch (const DeviceError& e) {
-        std::fprintf(stderr, "mlt: device error: %s\n", e.what());
+        report("device error", e.what());
     } catch (const std::bad_alloc&) {
-        std::fprintf(stderr, "mlt: error: out of host memory (the scene or image is too large)\n");
+        report("error", "out of host memory (the scene or image is too large)");
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "mlt: error: %s\n", e.what());
+        report("error", e.what());
     }
     return 1;
+}
+
+int main(int argc, char** argv) {
+    Cluster::instance().init(&argc, &argv);
+    int rc = run(argc, argv);
+    Cluster::instance().finalize();
+    return rc;
 }

@@ -11,7 +11,7 @@ namespace mlt {
 double ChainRunShared::elapsed() const { return clock.elapsed(); }
 
 bool ChainRunShared::out_of_time(const RenderSettings& st) const {
-    return interrupt_flag().load() || (st.time_limit > 0 && elapsed() >= st.time_limit) ||
+    return interrupt_flag().load() || peer_stop_flag().load() || (st.time_limit > 0 && elapsed() >= st.time_limit) ||
            (budget && spent.load() >= budget);
 }
 
@@ -99,6 +99,8 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot);
+        if (ctx.peers && ctx.peers->poll(sh.elapsed(), snapshot, (double)sh.spent.load(), sh.mutations))
+            peer_stop_flag() = true;
         if (ctx.progress) {
             const auto& st = ctx.settings;
             double f = sh.budget ? (double)sh.spent.load() / sh.budget

@@ -36,6 +36,11 @@ std::atomic<bool>& interrupt_flag() {
     return flag;
 }
 
+std::atomic<bool>& peer_stop_flag() {
+    static std::atomic<bool> flag{false};
+    return flag;
+}
+
 static void on_sigint(int) { interrupt_flag().store(true); }
 void install_interrupt_handler() {
     std::signal(SIGINT, on_sigint);
@@ -206,7 +211,8 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
     const char* fault_env = std::getenv("MLT_FAULT_AFTER_PASSES");
     long fault_after = fault_env ? std::atol(fault_env) : -1;
     long passes = 0;
-    for (bool first_pass = true; !sh.stop.load() && !interrupt_flag().load(); first_pass = false) {
+    for (bool first_pass = true; !sh.stop.load() && !interrupt_flag().load() && !peer_stop_flag().load();
+         first_pass = false) {
         if (fault_after >= 0 && passes++ >= fault_after) {
             flush();
             throw DeviceError("injected device fault after " + std::to_string(fault_after) +
@@ -279,6 +285,9 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
             ctx.progress(f, sh.clock.elapsed());
         }
         if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
+        if (ctx.peers && ctx.peers->poll(sh.clock.elapsed(), snapshot, (double)sh.done_samples.load() * npix,
+                                         sh.done_samples.load() * npix))
+            peer_stop_flag() = true;
     }
     for (auto& t : threads) t.join();
     if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot, true);

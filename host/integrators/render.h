@@ -71,6 +71,21 @@ void print_progress(double fraction, double seconds);
 
 class ErrorLog;
 
+// Other processes rendering the same image (MPI ranks, host/dist/cluster.h).
+// The render loops call poll() from their monitoring loop (every ~50 ms)
+// with their image so far, its weight (uniform samples so far) and its count
+// for the log; true means every process stops now (a time limit, Ctrl-C or a
+// failure on one of them).
+struct RenderPeers {
+    virtual ~RenderPeers() = default;
+    virtual bool poll(double elapsed, const std::function<std::vector<float>()>& image, double weight,
+                      unsigned long long count) = 0;
+};
+
+// Set when the peers asked this process to stop; the loops poll it beside
+// interrupt_flag().
+std::atomic<bool>& peer_stop_flag();
+
 struct RenderContext {
     const Scene& scene;
     const FlatBvh& bvh;
@@ -78,6 +93,7 @@ struct RenderContext {
     std::vector<Device*> devices;
     ProgressFn progress;
     ErrorLog* log = nullptr;   // error against time, if a reference was given
+    RenderPeers* peers = nullptr;  // other ranks of an MPI render (null: none)
 };
 
 // An integrator of independent samples per pixel (pt, bdpt): its program and
