@@ -57,6 +57,7 @@ static const char* kUsage =
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
+    "                        (mpirun -np N mlt render ...: N ranks render one image, rank 0 writes it; docs/mpi.md)\n"
     "  --width W --height H  image size [512 wide, camera aspect]\n"
     "  --camera NAME|INDEX   glTF camera by its or its node's name, or by its index in the file;\n"
     "                        perspective or orthographic [the first in the scene]\n"
@@ -410,6 +411,10 @@ static int run(int argc, char** argv) {
     };
     try {
         std::string cmd = argc > 1 ? argv[1] : "render";
+        // Under mpirun only `render` is shared; the other commands run on rank 0 alone.
+        const bool other = cmd == "devices" || cmd == "compare" || cmd == "bench" || cmd == "reference" || cmd == "-h" ||
+                           cmd == "--help";
+        if (other && Cluster::instance().rank() != 0) return 0;
         if (cmd == "devices") return cmd_devices();
         if (cmd == "compare") return cmd_compare(argc, argv);
         if (cmd == "bench") return cmd_bench(argc, argv);
