@@ -15,5 +15,8 @@ for pair in caustic:pt caustic:bdpt caustic:mmlt door:pssmlt door:mmlt cornell:p
   o=$out/${scene}_${it}
   build/mlt scenes/$scene.gltf --integrator $it --width 256 --height 256 --time "$secs" --seed "$seed" --quiet \
     -o $o.exr --stats $o.json > /dev/null 2>&1
-  echo "$scene $it $(build/mlt compare $o.exr docs/results/refs/$scene.exr | tr '\n' ' ')"
+  var=docs/results/refs/${scene}_var.exr
+  opt=""
+  [ -f "$var" ] && opt="--variance $var"
+  echo "$scene $it $(build/mlt compare $o.exr docs/results/refs/$scene.exr $opt | tr '\n' ' ')"
 done
