@@ -394,3 +394,40 @@ TEST(BsdfStress, SharpestGlossyLobesChiSquare) {
     }
 }
 }  // namespace
+
+// bsdf_eval_pdfs (bidirectional methods: f and both pdfs at once, sharing
+// the reflection terms) equals bsdf_eval, bsdf_pdf(wo, wi), bsdf_pdf(wi, wo),
+// and bsdf_sample_bidir's reverse pdf equals bsdf_pdf(wi, wo): random
+// materials (metallic, rough and smooth, thin and solid transmission) and
+// directions on both sides. Tolerance 1e-4 relative (the shared form of the
+// visible-normal pdf rounds differently) plus 1e-7 absolute.
+TEST(Bsdf, FusedEvalAndPdfsMatchTheSeparateOnes) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    auto dir = [&] {
+        float z = 2 * u(rng) - 1, ph = 6.2831853f * u(rng), r = std::sqrt(std::max(0.0f, 1 - z * z));
+        return make_float3(r * std::cos(ph), r * std::sin(ph), z);
+    };
+    auto near = [](float a, float b) { return std::fabs(a - b) <= 1e-4f * std::max(std::fabs(a), std::fabs(b)) + 1e-7f; };
+    int checked = 0, nonzero = 0;
+    for (int i = 0; i < 20000; ++i) {
+        BsdfParams p = params(u(rng), u(rng) < 0.3f ? 1.0f : u(rng) * 0.5f, u(rng) < 0.1f ? 0.0f : u(rng), u(rng),
+                              u(rng) < 0.4f ? u(rng) : 0.0f, u(rng) < 0.3f, 1.2f + u(rng));
+        float3 wo = dir(), wi = dir();
+        float fwd = -1, rev = -1;
+        float3 f = bsdf_eval_pdfs(&p, wo, wi, &fwd, &rev);
+        float3 f0 = bsdf_eval(&p, wo, wi);
+        float fwd0 = bsdf_pdf(&p, wo, wi), rev0 = bsdf_pdf(&p, wi, wo);
+        ASSERT_TRUE(near(f.x, f0.x) && near(f.y, f0.y) && near(f.z, f0.z)) << i << ": f " << f.x << " vs " << f0.x;
+        ASSERT_TRUE(near(fwd, fwd0)) << i << ": fwd " << fwd << " vs " << fwd0;
+        ASSERT_TRUE(near(rev, rev0)) << i << ": rev " << rev << " vs " << rev0;
+        nonzero += fwd0 > 0 && rev0 > 0;
+        BsdfSample s = bsdf_sample_bidir(&p, wo, u(rng), u(rng), u(rng));
+        if (s.valid && !s.is_delta) {
+            ASSERT_TRUE(near(s.pdf_rev, bsdf_pdf(&p, s.wi, wo))) << i << ": sampled rev " << s.pdf_rev;
+            ++checked;
+        }
+    }
+    EXPECT_GT(nonzero, 5000);
+    EXPECT_GT(checked, 10000);
+}

@@ -68,9 +68,7 @@ static inline float3 bd_eval(const BdVertex* v, float3 wo, float3 wi, float* fwd
     float side = dot(wi, v->ng) * dot(wo, v->ng);
     int ok = li.z * lo.z > 0.0f ? side > 0.0f : side < 0.0f;
     if (!ok) return (float3)(0.0f);
-    *fwd = bsdf_pdf(&v->bp, lo, li);
-    *rev = bsdf_pdf(&v->bp, li, lo);
-    return bsdf_eval(&v->bp, lo, li);
+    return bsdf_eval_pdfs(&v->bp, lo, li, fwd, rev);
 }
 
 /* Veach's shading-normal factor of an importance-carrying vertex with the
@@ -162,8 +160,8 @@ static inline int bd_scatter(const Scene* s, Sampler* smp, int i, const BdVertex
     float3 t, b;
     make_frame(v->ns, &t, &b);
     float3 wo = to_local(v->wo, t, b, v->ns);
-    BsdfSample bs = bsdf_sample(&v->bp, wo, sampler_get(smp, bd_dim(stream, i)), sampler_get(smp, bd_dim(stream, i + 1)),
-                                sampler_get(smp, bd_dim(stream, i + 2)));
+    BsdfSample bs = bsdf_sample_bidir(&v->bp, wo, sampler_get(smp, bd_dim(stream, i)),
+                                      sampler_get(smp, bd_dim(stream, i + 1)), sampler_get(smp, bd_dim(stream, i + 2)));
     if (!bs.valid) return 0;
     float3 wi = from_local(bs.wi, t, b, v->ns);
     int reflect = bs.wi.z * wo.z > 0.0f;
@@ -184,7 +182,7 @@ static inline int bd_scatter(const Scene* s, Sampler* smp, int i, const BdVertex
         w->dvcm = 0.0f;
         w->dvc = v->dvc * bd_mis(cos_out);
     } else {
-        float rev = bsdf_pdf(&v->bp, bs.wi, wo);
+        float rev = bs.pdf_rev;
         w->dvc = bd_mis(cos_out / bs.pdf) * (v->dvc * bd_mis(rev) + dvcm);
         w->dvcm = bd_mis(1.0f / bs.pdf);
     }

@@ -39,6 +39,7 @@ typedef struct {
     float3 wi;            /* sampled direction, local frame */
     float3 weight;        /* f * |cos| / pdf, or the delta lobe's throughput */
     float pdf;            /* solid-angle pdf, or the lobe probability for a delta */
+    float pdf_rev;        /* bsdf_sample_bidir: the pdf of sampling wo from wi (non-delta) */
     int is_delta;
     int valid;
 } BsdfSample;
@@ -229,12 +230,49 @@ MLT_FN float bsdf_pdf(const BsdfParams* p, float3 wo, float3 wi) {
     return pr.z * ggx_pdf_visible(wo, h, a) * eta * eta * fabs(ih) / (den * den);
 }
 
-/* Sample wi from (u_lobe, u1, u2). */
-MLT_FN BsdfSample bsdf_sample(const BsdfParams* p, float3 wo_in, float u_lobe, float u1, float u2) {
+/* f(wo, wi) with the pdfs of sampling wi from wo (fwd) and wo from wi
+ * (rev): bsdf_eval and two bsdf_pdf calls in one, sharing the half vector,
+ * D, the masking terms and the Fresnel factor for reflection (bidirectional
+ * methods need all three at every connection). Transmission: the three calls. */
+MLT_FN float3 bsdf_eval_pdfs(const BsdfParams* p, float3 wo_in, float3 wi_in, float* fwd, float* rev) {
+    float3 wo = wo_in, wi = wi_in;
+    float eta = bsdf_orient(p, &wo, &wi);
+    float3 zero = make_float3(0.0f, 0.0f, 0.0f);
+    *fwd = *rev = 0.0f;
+    if (wo.z <= 0.0f || wi.z == 0.0f) return zero;
+    if (wi.z < 0.0f) {
+        *fwd = bsdf_pdf(p, wo_in, wi_in);
+        *rev = bsdf_pdf(p, wi_in, wo_in);
+        return bsdf_eval(p, wo_in, wi_in);
+    }
+    float m = p->metallic, t = p->transmission, a = p->alpha;
+    float3 h = normalize(wo + wi);
+    float oh = dot(wo, h);
+    float3 fd = fresnel_dielectric(p, oh, eta);
+    float fdm = p->specular * max3(fd);
+    float3 f = p->base * ((1.0f - m) * (1.0f - t) * (1.0f - fdm) * MLT_INV_PI);
+    float3 po = bsdf_lobe_probs(p, wo.z, eta), pi = bsdf_lobe_probs(p, wi.z, eta);
+    float pf = po.x * wi.z * MLT_INV_PI, pr = pi.x * wo.z * MLT_INV_PI;
+    if (!p->delta) {
+        float d = ggx_d(h, a), lo = ggx_lambda(wo, a), li = ggx_lambda(wi, a);
+        float3 fc = schlick3(p->base, oh);
+        f += (fd * ((1.0f - m) * p->specular) + fc * m) * (d / ((1.0f + lo + li) * 4.0f * wo.z * wi.z));
+        /* ggx_pdf_visible(w, h) / (4 w.h) = D / (4 w.z (1 + Lambda(w))) */
+        pf += po.y * d / (4.0f * wo.z * (1.0f + lo));
+        pr += pi.y * d / (4.0f * wi.z * (1.0f + li));
+    }
+    *fwd = pf;
+    *rev = pr;
+    return f;
+}
+
+/* Sample wi from (u_lobe, u1, u2); with_rev: also the reverse pdf. */
+MLT_FN BsdfSample bsdf_sample_impl(const BsdfParams* p, float3 wo_in, float u_lobe, float u1, float u2, int with_rev) {
     BsdfSample s;
     s.wi = make_float3(0.0f, 0.0f, 1.0f);
     s.weight = make_float3(0.0f, 0.0f, 0.0f);
     s.pdf = 0.0f;
+    s.pdf_rev = 0.0f;
     s.is_delta = 0;
     s.valid = 0;
     float flip = wo_in.z < 0.0f ? -1.0f : 1.0f;
@@ -290,14 +328,30 @@ MLT_FN BsdfSample bsdf_sample(const BsdfParams* p, float3 wo_in, float u_lobe, f
     }
     wi = make_float3(wi.x, wi.y, wi.z * flip);
     float3 wo_f = make_float3(wo.x, wo.y, wo.z * flip);
-    float pdf = bsdf_pdf(p, wo_f, wi);
-    if (!(pdf > 0.0f)) return s;
-    float3 f = bsdf_eval(p, wo_f, wi);
+    float pdf, pdf_rev = 0.0f;
+    float3 f;
+    if (with_rev) {
+        f = bsdf_eval_pdfs(p, wo_f, wi, &pdf, &pdf_rev);
+        if (!(pdf > 0.0f)) return s;
+    } else {
+        pdf = bsdf_pdf(p, wo_f, wi);
+        if (!(pdf > 0.0f)) return s;
+        f = bsdf_eval(p, wo_f, wi);
+    }
     s.wi = wi;
     s.pdf = pdf;
+    s.pdf_rev = pdf_rev;
     s.weight = f * (fabs(wi.z) / pdf);
     s.valid = 1;
     return s;
+}
+
+MLT_FN BsdfSample bsdf_sample(const BsdfParams* p, float3 wo, float u_lobe, float u1, float u2) {
+    return bsdf_sample_impl(p, wo, u_lobe, u1, u2, 0);
+}
+/* For bidirectional walks: pdf_rev set as bsdf_pdf(wi, wo) would. */
+MLT_FN BsdfSample bsdf_sample_bidir(const BsdfParams* p, float3 wo, float u_lobe, float u1, float u2) {
+    return bsdf_sample_impl(p, wo, u_lobe, u1, u2, 1);
 }
 
 MLT_END
