@@ -50,6 +50,9 @@ struct RenderSettings {
     double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)
     double jump_cap = 16;              // PMC: image-plane jump (pixels) credited at most
     bool depth_sort = true;            // MMLT: chains sorted by depth (a work-group walks one path length)
+    double hybrid = 0;                 // MMLT: share of the time for bdpt on the paths without delta scattering,
+                                       // the chains taking the rest (0: off; render.cpp render_hybrid)
+    int path_class = 0;                // bdpt, mmlt: 0 all paths, 1 without delta scattering, 2 with (the hybrid's halves)
 
     bool is_pmc() const { return integrator == "pmc"; }
     double large_step_or_default() const { return large_step >= 0 ? large_step : (is_pmc() ? 0.1 : 0.3); }

@@ -335,3 +335,63 @@ TEST(Bdpt, MisWeightsOfOnePathSumToOne) {
         EXPECT_LT(corner, paths / 8) << "depth " << depth;
     }
 }
+
+// The path classes of mmlt --hybrid (bdpt.h, PATH_CLASS) split path space:
+// with the same samples, bdpt's image of the paths without delta scattering
+// plus its image of those with some is its image of all paths, pixel by
+// pixel (every strategy's contribution goes to exactly one class; the walks
+// are the same), up to the order of the film's float additions (1e-4).
+TEST(Hybrid, PathClassesPartitionThePaths) {
+    auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 24, 24);
+    std::vector<float> img[3];
+    for (int c = 0; c < 3; ++c) {
+        RenderSettings st;
+        st.integrator = "bdpt";
+        st.max_depth = 16;
+        st.spp = 256;
+        st.path_class = c;
+        img[c] = mlt_test::render_image(ls, st);
+    }
+    double all = 0, easy = 0, hard = 0;
+    int off = 0;
+    for (size_t i = 0; i < img[0].size(); ++i) {
+        all += img[0][i];
+        easy += img[1][i];
+        hard += img[2][i];
+        double sum = (double)img[1][i] + img[2][i];
+        if (std::fabs(sum - img[0][i]) > 1e-4 * std::fabs(img[0][i]) + 1e-6) ++off;
+    }
+    std::printf("caustic, bdpt: all %.5f = without delta %.5f + with delta %.5f (%d channels off)\n", all / img[0].size(),
+                easy / img[0].size(), hard / img[0].size(), off);
+    EXPECT_EQ(off, 0);
+    EXPECT_GT(hard, 0.05 * all) << "the glass carries part of the light";
+    EXPECT_GT(easy, 0.5 * all);
+}
+
+// mmlt --hybrid 0.5 (bdpt on the paths without delta scattering, the chains
+// on the rest) gives the path tracer's image mean on the caustic (3%: the
+// chains' b_d from ~1e5 uniform samples, as in the punctual-light test) and
+// the furnace value where no delta scattering exists (the chains find none
+// and bdpt renders it all).
+TEST(Hybrid, MatchesThePathTracer) {
+    auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 24, 24);
+    RenderSettings st;
+    st.max_depth = 16;
+    st.spp = 4096;
+    double ref = mlt_test::mean_luminance(mlt_test::render_image(ls, st));
+    st.integrator = "mmlt";
+    st.hybrid = 0.5;
+    st.spp = 2048;
+    RenderStats rs;
+    auto img = mlt_test::render_image(ls, st, &rs);
+    EXPECT_TRUE(mlt_test::all_finite(img));
+    double m = mlt_test::mean_luminance(img);
+    std::printf("caustic: mmlt --hybrid 0.5 %.5f vs pt %.5f (%+.2f%%)\n", m, ref, 100 * (m / ref - 1));
+    EXPECT_NEAR(m / ref, 1.0, 0.03);
+    EXPECT_NE(rs.extra_json.find("\"hybrid\""), std::string::npos);
+    auto fl = mlt_test::load(mlt_test::scene_path("furnace.gltf"), 16, 16);
+    st.spp = 256;
+    double f = mlt_test::mean_luminance(mlt_test::render_image(fl, st, &rs));
+    std::printf("furnace: mmlt --hybrid 0.5 %.4f (warning: %s)\n", f, rs.warning.c_str());
+    EXPECT_NEAR(f, 2.0, 0.04);
+}

@@ -80,6 +80,8 @@ static const char* kUsage =
     "  --bootstrap N         pssmlt, mmlt: bootstrap samples for b and the chain starts [100 per chain, mmlt at\n"
     "                        least 2000 per depth; whole pixel passes]\n"
     "  --no-depth-sort       mmlt: leave the chains in resampling order instead of sorted by path depth\n"
+    "  --hybrid H            mmlt: bdpt renders the paths with no delta (smooth glass, mirror) scattering in a share H\n"
+    "                        of the budget, the chains the rest (caustics, what glass shows) [0: off; 0.5 for caustics]\n"
     "  --large-step P        large-step probability (pssmlt) or weight (pmc) [pssmlt 0.3 (Kelemen 2002), pmc 0.1]\n"
     "  --small-steps LIST    Gaussian small steps: standard deviations on [0,1), each a number or 1/N, or none\n"
     "                        [pssmlt 1/1024,1/128,1/16; pmc 1/1024,1/128]\n"
@@ -182,6 +184,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         };
         if (a == "-o" || a == "--output") st.output = next();
         else if (a == "--integrator") st.integrator = next();
+        else if (a == "--hybrid") st.hybrid = parse_number(a, next(), 0, 0.99);
         else if (a == "--spp") st.spp = (int)parse_number(a, next(), 1, 1e8);
         else if (a == "--time") st.time_limit = parse_number(a, next(), 1e-3, 1e7);
         else if (a == "--max-depth") st.max_depth = (int)parse_number(a, next(), 0, 100000);
@@ -256,6 +259,7 @@ static Prepared prepare(const RenderSettings& st) {
     make_filter(st.filter);
     check_image_format(st.output);
     check_display(st.display);
+    if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
     if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
         st.integrator != "pmc")
         throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt or pmc");

@@ -134,6 +134,7 @@ static int path_dims(int max_depth) { return CAMERA_DIMS + PATH_DIMS * std::max(
 static std::string chain_defines(const Scene& scene, const RenderSettings& st) {
     std::string d = program_defines(scene, st.features == "generic");
     if (st.integrator == "mmlt") d += " -DMMLT -DMMLT_DEPTHS=" + std::to_string(std::max(0, st.max_depth) + 1);
+    if (st.integrator == "mmlt" && st.path_class) d += " -DPATH_CLASS=" + std::to_string(st.path_class);
     return d;
 }
 

@@ -173,7 +173,7 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
     SceneInfo si = make_scene_info(s, ctx.bvh, ctx.settings.max_depth, ctx.settings.rr_depth, filt);
     GpuScene gs(dev, s, ctx.bvh, si);
     BuildStats bs;
-    Program& prog = dev.program(integ.program, program_defines(s, ctx.settings.features == "generic"), &bs);
+    Program& prog = dev.program(integ.program, program_defines(s, ctx.settings.features == "generic") + integ.defines, &bs);
     {
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
@@ -333,9 +333,70 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     return render_samples(ctx, film, pt);
 }
 
+// mmlt --hybrid h: path space split in two (bdpt.h, PATH_CLASS): the paths
+// with no delta scattering (diffuse and glossy only: what independent samples
+// do well) by bdpt in a share h of the budget, the rest (caustics, what is
+// seen in or through smooth glass and mirrors) by MMLT's chains in the
+// remainder, so no mutation is spent on the easy paths (as Mitsuba 0.6's MLT
+// renders direct light apart). Each part is an unbiased image of its class
+// of paths; the image is their sum. The error log gets the sum at the end.
+static RenderStats render_hybrid(RenderContext& ctx, Film& film) {
+    const RenderSettings& st = ctx.settings;
+    const double h = st.hybrid;
+    RenderSettings a = st, b = st;
+    a.integrator = "bdpt";
+    a.path_class = 1;
+    b.path_class = 2;
+    a.hybrid = b.hybrid = 0;
+    if (st.time_limit > 0) {
+        a.time_limit = st.time_limit * h;
+        b.time_limit = st.time_limit - a.time_limit;
+    }
+    if (st.spp > 0) {
+        a.spp = std::max(1, (int)std::lround(st.spp * h));
+        b.spp = std::max(1, st.spp - a.spp);
+    }
+    Film fa(film.width, film.height, film.filter), fb(film.width, film.height, film.filter);
+    RenderContext ca{ctx.scene, ctx.bvh, a, ctx.devices, ctx.progress};
+    RenderContext cb{ctx.scene, ctx.bvh, b, ctx.devices, ctx.progress};
+    ca.peers = cb.peers = ctx.peers;
+    RenderStats ra = render_bdpt(ca, fa);
+    RenderStats rb;
+    rb.integrator = "mmlt";
+    if (ra.error.empty() && !interrupt_flag().load() && !peer_stop_flag().load()) rb = render_pssmlt(cb, fb);
+    std::vector<float> ia = fa.image(), ib = rb.samples > 0 ? fb.image() : std::vector<float>(ia.size(), 0.0f);
+    film.sum.assign(ia.size(), 0.0);
+    for (size_t k = 0; k < ia.size(); ++k) film.sum[k] = (double)ia[k] + (double)ib[k];
+    film.scale = 1.0;
+    film.filter = FilterSpec();  // the parts' images are final: no second border normalisation
+    RenderStats rs = rb;
+    rs.seconds = ra.seconds + rb.seconds;
+    rs.rays = ra.rays + rb.rays;
+    rs.uniform_samples = ra.uniform_samples + rb.uniform_samples;
+    rs.build_seconds = std::max(ra.build_seconds, rb.build_seconds);
+    rs.build_cached = ra.build_cached && (rb.samples == 0 || rb.build_cached);
+    rs.interrupted = ra.interrupted || rb.interrupted;
+    if (rs.error.empty()) rs.error = ra.error;
+    if (!rb.warning.empty() && ra.samples > 0)
+        rs.warning = "mmlt --hybrid: the chains found no path with delta scattering (the bdpt part has the whole image)";
+    std::ostringstream o;
+    o << (rs.extra_json.empty() ? "" : ",\n") << "  \"hybrid\": {\"share\": " << h << ", \"bdpt_seconds\": " << ra.seconds
+      << ", \"bdpt_samples\": " << ra.samples << ", \"bdpt_rays\": " << ra.rays << ", \"mmlt_seconds\": " << rb.seconds
+      << "}";
+    rs.extra_json += o.str();
+    char buf[256];
+    std::snprintf(buf, sizeof buf,
+                  "hybrid: bdpt on paths without delta scattering %.2f s (%llu samples), mmlt chains on the rest %.2f s\n",
+                  ra.seconds, ra.samples, rb.seconds);
+    rs.extra_text = buf + rs.extra_text;
+    if (ctx.log) ctx.log->tick(rs.seconds, rs.samples, [&] { return film.image(); }, true);
+    return rs;
+}
+
 RenderStats render(RenderContext& ctx, Film& film) {
     const std::string& i = ctx.settings.integrator;
     film.filter = make_filter(ctx.settings.filter);
+    if (i == "mmlt" && ctx.settings.hybrid > 0) return render_hybrid(ctx, film);
     if (i == "pt") return render_pt(ctx, film);
     if (i == "pssmlt" || i == "mmlt") return render_pssmlt(ctx, film);  // MMLT runs on the PSSMLT chains (pssmlt.cpp)
     if (i == "pmc") return render_pmc(ctx, film);

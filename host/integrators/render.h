@@ -107,6 +107,7 @@ struct SamplePass {
 };
 struct SampleIntegrator {
     std::string name, program;
+    std::string defines;               // added to the scene's program defines
     unsigned max_pending = 200;        // samples per pixel between flushes (the 32-bit ray counter)
     std::function<SamplePass(Device&, const GpuScene&, Program&, Buffer& film, Buffer& rays)> make;
 };

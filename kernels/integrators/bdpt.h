@@ -37,6 +37,14 @@
 #include "sampler.h"
 #include "scene.h"
 
+/* Which paths this program estimates (a partition of path space, so two
+ * programs can share an image: mmlt --hybrid): 0 all; 1 only paths with no
+ * delta (smooth specular) scattering; 2 only paths with at least one. */
+#ifndef PATH_CLASS
+#define PATH_CLASS 0
+#endif
+static inline int bd_keep(int spec) { return PATH_CLASS == 0 || (PATH_CLASS == 1 ? !spec : spec); }
+
 static inline float bd_mis(float x) { return x * x; }
 
 /* A vertex of either subpath. */
@@ -49,6 +57,7 @@ typedef struct {
     int flags;                 /* LV_ENV_FIRST */
     float3 le;                 /* camera vertices: emission toward wo (0 if none) */
     int emitter;               /* camera vertices: light index of the emitter hit, or -1 */
+    int spec;                  /* a delta lobe was sampled on its subpath before it */
 } BdVertex;
 
 /* pt's frame normal at v seen from direction w (opaque and thin surfaces face w). */
@@ -127,6 +136,7 @@ static inline BdVertex bd_vertex(const Scene* s, const Hit* h, float3 o, float3 
     v.wo = -d;
     v.bp = material_params(s, &sf);
     v.flags = 0;
+    v.spec = 0;
     v.emitter = sf.emitter;
     float3 le = material_emission(s, &sf);
     v.le = dot(v.wo, sf.ng) > 0.0f ? le : (float3)(0.0f);  /* one-sided emitters, as pt */
@@ -139,6 +149,7 @@ typedef struct {
     float dvcm, dvc;
     int finite;                /* the ray left a point (dvcm takes the distance at the hit) */
     int env_first;             /* it left the environment */
+    int spec;                  /* a delta lobe was sampled on the walk so far */
 } BdWalk;
 
 /* Folds the hit at distance dist into the MIS state and the vertex. */
@@ -149,6 +160,7 @@ static inline void bd_arrive(BdWalk* w, BdVertex* v, float dist) {
     v->dvcm = m > 0.0f ? w->dvcm / m : 0.0f;
     v->dvc = m > 0.0f ? w->dvc / m : 0.0f;
     v->beta = w->beta;
+    v->spec = w->spec;
     if (w->env_first) v->flags |= LV_ENV_FIRST;
 }
 
@@ -187,6 +199,7 @@ static inline int bd_scatter(const Scene* s, Sampler* smp, int i, const BdVertex
         w->dvcm = bd_mis(1.0f / bs.pdf);
     }
     w->beta = v->beta * weight;
+    w->spec = v->spec | bs.is_delta;
     if (!(max3(w->beta) > 0.0f) || !isfinite(max3(w->beta))) return 0;
     w->o = offset_ray_origin(v->p, dot(wi, v->ng) > 0.0f ? v->ng : -v->ng, s->info->scene_center.w);
     w->d = wi;
@@ -208,6 +221,7 @@ static inline BdWalk bd_camera_start(const Scene* s, float fx, float fy) {
     w.dvcm = c.orthographic ? 0.0f : bd_mis(npix * camera_pixel_area(c) * cz * cz * cz);
     w.finite = 1;
     w.env_first = 0;
+    w.spec = 0;
     return w;
 }
 
@@ -252,6 +266,7 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
     int delta = 0;
     w->finite = 1;
     w->env_first = 0;
+    w->spec = 0;
     if (l->type == LIGHT_AREA) {
         float2 b = sample_triangle(u1, u2);
         float3 q = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
@@ -323,7 +338,7 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
 
 /* s = 0: the camera walk's vertex z is on an emitter (first: z = z1, no other strategy). */
 static inline float3 bd_emitter_hit(const Scene* s, const BdVertex* z, int first, int mis) {
-    if (!bd_nonzero(z->le)) return (float3)(0.0f);
+    if (!bd_nonzero(z->le) || !bd_keep(z->spec)) return (float3)(0.0f);
     float3 c = z->beta * z->le;
     if (first || !mis) return c;
 #ifdef HAS_AREA_LIGHTS
@@ -340,7 +355,7 @@ static inline float3 bd_emitter_hit(const Scene* s, const BdVertex* z, int first
 static inline float3 bd_env_hit(const Scene* s, const BdVertex* z, const BdWalk* w, int mis) {
 #ifdef HAS_ENV_LIGHT
     const __global Light* l = scene_env(s);
-    if (!l) return (float3)(0.0f);
+    if (!l || !bd_keep(w->spec)) return (float3)(0.0f);
     float3 c = w->beta * env_radiance(l, s->env, w->d);
     if (!z || !mis) return c;
     float direct = l->pmf * env_pdf(l, s->env, w->d, bd_frame_normal(z, z->wo));
@@ -354,6 +369,7 @@ static inline float3 bd_env_hit(const Scene* s, const BdVertex* z, const BdWalk*
 /* s = 1: next-event estimation at camera vertex z from the connection
  * stream (pick, u, v), by pt's sample_light. */
 static inline float3 bd_nee(const Scene* s, Sampler* smp, const BdVertex* z, int mis, uint* rays) {
+    if (!bd_keep(z->spec)) return (float3)(0.0f);
     LightSample ls;
     if (!sample_light(s, z->p, bd_frame_normal(z, z->wo), sampler_get(smp, bd_dim(BD_CONNECT, 0)),
                       sampler_get(smp, bd_dim(BD_CONNECT, 1)), sampler_get(smp, bd_dim(BD_CONNECT, 2)), &ls))
@@ -380,6 +396,7 @@ static inline float3 bd_nee(const Scene* s, Sampler* smp, const BdVertex* z, int
 
 /* s, t >= 2: connects camera vertex z with light vertex y (visibility included). */
 static inline float3 bd_connect(const Scene* s, const BdVertex* z, const BdVertex* y, int mis, uint* rays) {
+    if (!bd_keep(z->spec | y->spec)) return (float3)(0.0f);
     float3 v = y->p - z->p;
     float d2 = dot(v, v);
     if (!(d2 > 0.0f)) return (float3)(0.0f);
@@ -404,7 +421,7 @@ static inline float3 bd_connect(const Scene* s, const BdVertex* z, const BdVerte
 static inline float3 bd_to_camera(const Scene* s, const BdVertex* y, int mis, float* fx, float* fy, uint* rays) {
     Camera c = s->info->camera;
     float cos_cam;
-    if (c.orthographic || !camera_project(c, y->p, fx, fy, &cos_cam)) return (float3)(0.0f);
+    if (!bd_keep(y->spec) || c.orthographic || !camera_project(c, y->p, fx, fy, &cos_cam)) return (float3)(0.0f);
     float3 v = c.position.xyz - y->p;
     float d2 = dot(v, v);
     if (!(d2 > 0.0f)) return (float3)(0.0f);
@@ -441,7 +458,7 @@ static inline void bd_store(__global LightVertex* out, const BdVertex* v) {
     lv.beta = (float4)(v->beta, v->bp.specular);
     lv.base = (float4)(v->bp.base, v->bp.ior);
     lv.spec = (float4)(v->bp.spec_color, v->bp.transmission);
-    lv.flags = (v->bp.thin ? LV_THIN : 0) | (v->bp.delta ? LV_DELTA : 0) | (v->flags & LV_ENV_FIRST);
+    lv.flags = (v->bp.thin ? LV_THIN : 0) | (v->bp.delta ? LV_DELTA : 0) | (v->flags & LV_ENV_FIRST) | (v->spec ? LV_SPEC : 0);
     lv.pad0 = lv.pad1 = lv.pad2 = 0;
     *out = lv;
 }
@@ -458,6 +475,7 @@ static inline BdVertex bd_load(const __global LightVertex* in) {
     v.bp.thin = (lv.flags & LV_THIN) != 0;
     v.bp.delta = (lv.flags & LV_DELTA) != 0;
     v.flags = lv.flags & LV_ENV_FIRST;
+    v.spec = (lv.flags & LV_SPEC) != 0;
     v.le = (float3)(0.0f);
     v.emitter = -1;
     return v;

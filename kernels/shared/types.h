@@ -138,6 +138,7 @@ typedef struct MLT_ALIGN16 {
 #define LV_THIN 1
 #define LV_DELTA 2
 #define LV_ENV_FIRST 4          /* first vertex of a path from the environment: dvcm still lacks NEE's pdf */
+#define LV_SPEC 8               /* a delta lobe was sampled on the subpath before this vertex */
 typedef struct MLT_ALIGN16 {
     float4 p;                   /* w: dvcm */
     float4 ng;                  /* w: dvc */
