@@ -2,6 +2,7 @@
 // `mpirun --oversubscribe -np N mlt render ...` on this machine. Skipped in a
 // build without MPI (the README's commands install it, so CI has it).
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
@@ -21,7 +22,7 @@ namespace {
 int mpirun(const std::string& ranks, const std::string& args, std::string* out) {
     mlt_test::ensure_tmp_dir();
     static int calls = 0;
-    std::string log = mlt_test::tmp_path("mpirun_" + std::to_string(calls++) + ".txt");
+    std::string log = mlt_test::tmp_path("mpirun_" + std::to_string(::getpid()) + "_" + std::to_string(calls++) + ".txt");
     std::string bin = std::string(MLT_BINARY_DIR) + "/mlt";
     std::string launch = ranks;
     for (size_t p; (p = launch.find("{mlt}")) != std::string::npos;) launch.replace(p, 5, bin + " " + args);
