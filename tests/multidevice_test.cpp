@@ -91,7 +91,8 @@ struct DeviceStat {
 // slower (MLT_SLOW_DEVICE); its per-device statistics and image mean.
 std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, double* mean) {
     mlt_test::ensure_tmp_dir();
-    std::string out = mlt_test::tmp_path("balance_" + integrator + ".exr"), json = mlt_test::tmp_path("balance.json");
+    std::string tag = "balance_" + integrator + "_" + std::to_string((int)slow);
+    std::string out = mlt_test::tmp_path(tag + ".exr"), json = mlt_test::tmp_path(tag + ".json");
     std::remove(json.c_str());
     char env[128];
     std::snprintf(env, sizeof env, "POCL_DEVICES='pthread basic' MLT_SLOW_DEVICE=1:%g", slow);
