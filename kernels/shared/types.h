@@ -152,19 +152,23 @@ typedef struct MLT_ALIGN16 {
 } LightVertex;
 
 /* Primary-sample layout of a bidirectional sample (bdpt and mmlt): dims 0, 1
- * film, 2 the MMLT strategy, then three streams interleaved (pbrt-v3's MLT
- * sampler), number i of stream k at CAMERA_DIMS + 3 i + k, so the length of
- * one subpath never moves another's numbers and a short path reads few
- * dimensions. Camera stream: 4 per bounce (lobe, u, v, roulette). Light
- * stream: 6 for the emission (pick, position u, v, direction u, v, spare),
- * then 4 per bounce. Connection stream: NEE's pick, u, v. */
+ * film, 2 the MMLT strategy, then three streams interleaved (as pbrt-v3's
+ * MLT sampler) in blocks of four: numbers 4j .. 4j + 3 of stream k at
+ * CAMERA_DIMS + 12 j + 4 k, so the length of one subpath never moves
+ * another's numbers, a short path reads few dimensions, and the four numbers
+ * of a bounce are one Philox block (independent samples compute one block
+ * per bounce, not one per number: 9% of bdpt's time went to the sampler).
+ * Camera stream: 4 per bounce (lobe, u, v, roulette). Light stream: 8 for
+ * the emission (pick, position u, v, direction u, v, three spare, so the
+ * bounces stay aligned), then 4 per bounce. Connection stream: NEE's pick,
+ * u, v. */
 #define BD_DIM_STRATEGY 2
 #define BD_CAMERA 0
 #define BD_LIGHT 1
 #define BD_CONNECT 2
 #define BD_BOUNCE_DIMS 4
-#define BD_EMIT_DIMS 6
-MLT_FN int bd_dim(int stream, int i) { return CAMERA_DIMS + 3 * i + stream; }
+#define BD_EMIT_DIMS 8
+MLT_FN int bd_dim(int stream, int i) { return CAMERA_DIMS + 12 * (i >> 2) + 4 * stream + (i & 3); }
 MLT_FN int bd_dims(int max_depth) { return bd_dim(BD_LIGHT, BD_EMIT_DIMS + BD_BOUNCE_DIMS * max_depth); }
 
 /* ---- Markov chains (kernels/integrators/: mutate.cl, evaluate.cl, accept.cl, splat.cl) ---- */
