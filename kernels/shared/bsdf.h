@@ -94,8 +94,9 @@ MLT_FN float3 ggx_sample_vndf(float3 wo, float a, float u1, float u2) {
     float3 t2 = cross(vh, t1);
     float r = sqrt(u1);
     float phi = 2.0f * MLT_PI * u2;
-    float p1 = r * cos(phi);
-    float p2 = r * sin(phi);
+    float cp, sp = mlt_sincos(phi, &cp);
+    float p1 = r * cp;
+    float p2 = r * sp;
     float s = 0.5f * (1.0f + vh.z);
     p2 = (1.0f - s) * safe_sqrt(1.0f - p1 * p1) + s * p2;
     float3 nh = t1 * p1 + t2 * p2 + vh * safe_sqrt(1.0f - p1 * p1 - p2 * p2);

@@ -15,6 +15,8 @@
 #define MLT_GLOBAL __global
 #define MLT_BEGIN
 #define MLT_END
+/* sin and cos of one angle with one argument reduction. */
+static inline float mlt_sincos(float x, float* c) { return sincos(x, c); }
 
 #else /* host C++ */
 
@@ -80,6 +82,7 @@ inline float clamp(float x, float lo, float hi) { return std::min(std::max(x, lo
 inline float mix(float a, float b, float t) { return a + (b - a) * t; }
 inline float3 mix(float3 a, float3 b, float t) { return a + (b - a) * t; }
 inline float rsqrt(float x) { return 1.0f / std::sqrt(x); }
+inline float mlt_sincos(float x, float* c) { *c = std::cos(x); return std::sin(x); }
 inline float native_divide(float a, float b) { return a / b; }
 
 inline uint mul_hi(uint a, uint b) { return (uint)(((unsigned long long)a * b) >> 32); }

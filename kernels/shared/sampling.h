@@ -36,7 +36,8 @@ MLT_FN float2 concentric_disk(float u1, float u2) {
     float r, phi;
     if (fabs(a) > fabs(b)) { r = a; phi = (MLT_PI / 4.0f) * (b / a); }
     else { r = b; phi = (MLT_PI / 2.0f) - (MLT_PI / 4.0f) * (a / b); }
-    return make_float2(r * cos(phi), r * sin(phi));
+    float c, sn = mlt_sincos(phi, &c);
+    return make_float2(r * c, r * sn);
 }
 
 /* Cosine-weighted hemisphere around +z (Malley's method); pdf = cos / pi. */
