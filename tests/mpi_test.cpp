@@ -39,10 +39,7 @@ int mpirun(const std::string& ranks, const std::string& args, std::string* out) 
 
 double mean_of(const std::string& path) {
     int w = 0, h = 0;
-    auto img = mlt::read_image(path, &w, &h);
-    double m = 0;
-    for (float v : img) m += v / img.size();
-    return m;
+    return mlt_test::mean_luminance(mlt::read_image(path, &w, &h));
 }
 #endif
 

@@ -103,9 +103,7 @@ std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, 
                                         &rc, env);
     EXPECT_EQ(rc, 0) << log;
     int w = 0, h = 0;
-    auto img = mlt::read_image(out, &w, &h);
-    *mean = 0;
-    for (float v : img) *mean += v / img.size();
+    *mean = mlt_test::mean_luminance(mlt::read_image(out, &w, &h));
     std::ifstream f(json);
     std::stringstream ss;
     ss << f.rdbuf();

@@ -165,6 +165,15 @@ unsigned long long Cluster::sum_count(unsigned long long mine) {
     return total;
 }
 
+void Cluster::log_step(const std::vector<float>& img, double weight, unsigned long long count, double elapsed,
+                       bool row) {
+    std::vector<double> merged;
+    double wsum = 0;
+    merge_image(img, weight, &merged, &wsum);
+    unsigned long long total = sum_count(count);
+    if (row && log_ && wsum > 0) log_->tick(elapsed, total, [&] { return std::vector<float>(merged.begin(), merged.end()); });
+}
+
 bool Cluster::poll(double elapsed, const std::function<std::vector<float>()>& image, double weight,
                    unsigned long long count) {
     if (!active()) return false;
@@ -180,13 +189,7 @@ bool Cluster::poll(double elapsed, const std::function<std::vector<float>()>& im
         agree_error(size_ - c[kError], "");
         return true;
     }
-    if (logging_) {
-        std::vector<double> merged;
-        double wsum = 0;
-        merge_image(weight > 0 ? image() : std::vector<float>(), weight, &merged, &wsum);
-        unsigned long long total = sum_count(count);
-        if (log_ && wsum > 0) log_->tick(elapsed, total, [&] { return std::vector<float>(merged.begin(), merged.end()); });
-    }
+    if (logging_) log_step(weight > 0 ? image() : std::vector<float>(), weight, count, elapsed, true);
     return c[kStop] != 0;
 }
 
@@ -198,12 +201,7 @@ void Cluster::finish(RenderStats& rs, std::vector<float>& image) {
     for (;;) {
         std::vector<int> c = step(false, interrupt_flag().load(), failed);
         if (c[kError]) throw InputError(agree_error(size_ - c[kError], rs.error));
-        if (logging_) {
-            std::vector<double> merged;
-            double wsum = 0;
-            merge_image(image, rs.uniform_samples, &merged, &wsum);
-            sum_count(count_);  // the final row comes from the final merge below
-        }
+        if (logging_) log_step(image, rs.uniform_samples, count_, elapsed_, false);  // the final row comes below
         if (!c[kBusy]) break;
         std::this_thread::sleep_for(std::chrono::duration<double>(std::min(every_, 0.25)));
     }
@@ -214,11 +212,11 @@ void Cluster::finish(RenderStats& rs, std::vector<float>& image) {
     // Per-rank figures, gathered at rank 0: samples, uniform samples, seconds, rays.
     double mine[5] = {(double)rs.samples, rs.uniform_samples, rs.seconds, (double)rs.rays, merge_seconds_ / merges_};
     std::vector<double> all(5 * (size_t)size_, 0.0);
-    int flags[2] = {rs.interrupted ? 1 : 0, rs.warning.empty() ? 0 : 1};
+    int interrupted = rs.interrupted ? 1 : 0;
 #ifdef MLT_HAVE_MPI
     MPI_Request r[2];
     MPI_Igather(mine, 5, MPI_DOUBLE, all.data(), 5, MPI_DOUBLE, 0, MPI_COMM_WORLD, &r[0]);
-    MPI_Iallreduce(MPI_IN_PLACE, flags, 2, MPI_INT, MPI_MAX, MPI_COMM_WORLD, &r[1]);
+    MPI_Iallreduce(MPI_IN_PLACE, &interrupted, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD, &r[1]);
     wait_for(r[0]);
     wait_for(r[1]);
 #else
@@ -246,7 +244,7 @@ void Cluster::finish(RenderStats& rs, std::vector<float>& image) {
     rs.rays = rays;
     rs.uniform_samples = uniform;
     rs.seconds = seconds;
-    rs.interrupted = flags[0] != 0;
+    rs.interrupted = interrupted != 0;
     rs.extra_json += o.str();
     char buf[160];
     std::snprintf(buf, sizeof buf,

@@ -59,6 +59,9 @@ private:
     std::string agree_error(int from, const std::string& own);
     void merge_image(const std::vector<float>& img, double weight, std::vector<double>* out, double* wsum);
     unsigned long long sum_count(unsigned long long mine);
+    // With an error log, every step merges the ranks' images and counts at
+    // rank 0, which writes a row of the merged image if `row`.
+    void log_step(const std::vector<float>& img, double weight, unsigned long long count, double elapsed, bool row);
     int rank_ = 0, size_ = 1;
     bool mpi_ = false;
     ErrorLog* log_ = nullptr;

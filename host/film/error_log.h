@@ -26,7 +26,6 @@ public:
               bool force = false);
     const std::string& last_line() const { return last_; }
     double seconds_spent() const { return spent_; }  // time taken by the logging itself
-    double interval() const { return interval_; }
 
 private:
     std::vector<float> ref_;

@@ -38,7 +38,8 @@ void ChainRunShared::set_population(ChainPipeline& cp, int n) {
     population += n;
 }
 
-double ChainRunShared::launched(int di, double work, double seconds) {
+double ChainRunShared::launched(int di, double work, std::chrono::steady_clock::time_point start) {
+    double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     seconds += throttle_device(di, seconds);
     std::lock_guard<std::mutex> lk(mu);
     tally[di].work += work;

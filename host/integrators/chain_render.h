@@ -40,9 +40,9 @@ struct ChainRunShared {
     std::unique_ptr<ChainPipeline> open_pipeline(RenderContext& ctx, Device& dev, int di);
     // Allocates the population of a pipeline and records its size.
     void set_population(ChainPipeline& cp, int n);
-    // Device di did `work` paths in a launch of `seconds` (plus any injected
-    // slowness, which it sleeps here); returns the launch's seconds with it.
-    double launched(int di, double work, double seconds);
+    // Device di did `work` paths in a launch that began at `start` (plus any
+    // injected slowness, which it sleeps here); returns the launch's seconds.
+    double launched(int di, double work, std::chrono::steady_clock::time_point start);
     // At a device's end: adds its rays and its longest rejection run.
     void finish_device(ChainPipeline& cp);
     // The common part of the integrators' RenderStats.

@@ -99,7 +99,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
             if (g > 0 && sh.out_of_time(st)) break;  // at least one generation
             auto tb = std::chrono::steady_clock::now();
             std::vector<float> f = cp.bootstrap(g, 0, nseed);
-            sh.launched(di, nseed, std::chrono::duration<double>(std::chrono::steady_clock::now() - tb).count());
+            sh.launched(di, nseed, tb);
             sh.spent += nseed;
             std::vector<double> e(nseed);
             double total = 0;
@@ -124,8 +124,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                     auto tr = std::chrono::steady_clock::now();
                     cp.run(m, k, (float)(ed / L));
                     dev.finish();
-                    sh.launched(di, (double)m * k,
-                                std::chrono::duration<double>(std::chrono::steady_clock::now() - tr).count());
+                    sh.launched(di, (double)m * k, tr);
                     l += k;
                     steps_done += (unsigned long long)m * k;
                     sh.spent += (unsigned long long)m * k;

@@ -136,7 +136,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
                 auto tb = Clock::now();
                 std::vector<float> more = cp.bootstrap(0, first, per[d], mmlt ? d : -1);
-                sh.launched(di, per[d], since(tb));
+                sh.launched(di, per[d], tb);
                 for (size_t i = 0; i < more.size(); ++i) {
                     sum += more[i];
                     fidx.push_back(mmlt ? (unsigned)d + (unsigned)depths * (first + (unsigned)i) : first + (unsigned)i);
@@ -245,7 +245,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             auto t = Clock::now();
             cp.run(n, k, 1.0f);
             dev.finish();
-            double dt = sh.launched(di, (double)n * k, since(t));
+            double dt = sh.launched(di, (double)n * k, t);
             if (dt < 0.015 && steps < 4096) steps *= 2;
             else if (dt > 0.06 && steps > 1) steps /= 2;
             pending += (unsigned long long)n * k;

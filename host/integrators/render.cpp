@@ -88,18 +88,27 @@ double throttle_device(int index, double launch_seconds) {
     return extra;
 }
 
-// Share of the work, busy fraction and idle time at the end per device.
-static std::string device_lines(const std::vector<DeviceTally>& devs, double seconds) {
+// A device's share of the work, busy fraction and idle time at the end of a render of `seconds`.
+struct DeviceFigures {
+    double share, busy_fraction, idle;
+};
+static std::vector<DeviceFigures> device_figures(const std::vector<DeviceTally>& devs, double seconds) {
     double total = 0;
     for (auto& d : devs) total += d.work;
+    std::vector<DeviceFigures> out;
+    for (const DeviceTally& d : devs)
+        out.push_back({total > 0 ? d.work / total : 0.0, seconds > 0 ? d.busy / seconds : 0.0,
+                       d.end < 0 ? seconds : std::max(0.0, seconds - d.end)});
+    return out;
+}
+
+static std::string device_lines(const std::vector<DeviceTally>& devs, double seconds) {
+    std::vector<DeviceFigures> f = device_figures(devs, seconds);
     std::string out;
     char buf[256];
     for (size_t i = 0; i < devs.size(); ++i) {
-        const DeviceTally& d = devs[i];
-        double idle = d.end < 0 ? seconds : std::max(0.0, seconds - d.end);
         std::snprintf(buf, sizeof buf, "  device %zu (%s): share %.3f, busy %.0f%%, idle at the end %.2f s\n", i,
-                      d.name.c_str(), total > 0 ? d.work / total : 0.0, seconds > 0 ? 100.0 * d.busy / seconds : 0.0,
-                      idle);
+                      devs[i].name.c_str(), f[i].share, 100.0 * f[i].busy_fraction, f[i].idle);
         out += buf;
     }
     return out;
@@ -128,15 +137,13 @@ std::string RenderStats::json() const {
       << ",\n  \"interrupted\": " << (interrupted ? "true" : "false");
     if (!extra_json.empty()) o << ",\n" << extra_json;
     if (!devices.empty()) {
-        double total = 0;
-        for (auto& d : devices) total += d.work;
+        std::vector<DeviceFigures> f = device_figures(devices, seconds);
         o << ",\n  \"device_stats\": [";
         for (size_t i = 0; i < devices.size(); ++i) {
             const DeviceTally& d = devices[i];
             o << (i ? ", " : "") << "{\"device\": " << i << ", \"name\": \"" << d.name << "\", \"work\": " << d.work
-              << ", \"share\": " << (total > 0 ? d.work / total : 0.0) << ", \"busy_seconds\": " << d.busy
-              << ", \"busy_fraction\": " << (seconds > 0 ? d.busy / seconds : 0.0)
-              << ", \"idle_at_end_seconds\": " << (d.end < 0 ? seconds : std::max(0.0, seconds - d.end)) << "}";
+              << ", \"share\": " << f[i].share << ", \"busy_seconds\": " << d.busy
+              << ", \"busy_fraction\": " << f[i].busy_fraction << ", \"idle_at_end_seconds\": " << f[i].idle << "}";
         }
         o << "]";
     }
