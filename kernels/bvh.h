@@ -9,7 +9,18 @@
  * edge; a fused multiply-add would break that, so no contraction here. */
 #pragma OPENCL FP_CONTRACT OFF
 
-#define BVH_STACK 96  /* 3 pushes per level of a tree at most 30 deep (host/scene/bvh.cpp) */
+#define BVH_STACK ((BVH_WIDTH - 1) * BVH_MAX_DEPTH)  /* pushes per level x the builder's depth limit */
+#if BVH_WIDTH == 8
+typedef float8 bvh_floatw;
+typedef int8 bvh_intw;
+#define bvh_loadw vload8
+#define bvh_storew vstore8
+#else
+typedef float4 bvh_floatw;
+typedef int4 bvh_intw;
+#define bvh_loadw vload4
+#define bvh_storew vstore4
+#endif
 
 typedef struct {
     float3 o, d, inv_d;
@@ -95,37 +106,52 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
     int node = 0;
     float tmax = r->tmax;
     int found = 0;
-    const float4 ox = (float4)(r->o.x), oy = (float4)(r->o.y), oz = (float4)(r->o.z);
-    const float4 ix = (float4)(r->inv_d.x), iy = (float4)(r->inv_d.y), iz = (float4)(r->inv_d.z);
+    const bvh_floatw ox = (bvh_floatw)(r->o.x), oy = (bvh_floatw)(r->o.y), oz = (bvh_floatw)(r->o.z);
+    const bvh_floatw ix = (bvh_floatw)(r->inv_d.x), iy = (bvh_floatw)(r->inv_d.y), iz = (bvh_floatw)(r->inv_d.z);
     while (1) {
         const __global BvhNode* n = nodes + node;
-        float4 ax = (n->lo_x - ox) * ix, bx = (n->hi_x - ox) * ix;
-        float4 ay = (n->lo_y - oy) * iy, by = (n->hi_y - oy) * iy;
-        float4 az = (n->lo_z - oz) * iz, bz = (n->hi_z - oz) * iz;
-        float4 tn = fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), (float4)(0.0f)));
-        float4 tf = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), (float4)(tmax)));
-        int4 cnt = vload4(0, n->count), ch = vload4(0, n->child);
-        int4 inside = (tn <= tf * 1.0000008f) & (cnt >= 0);
-        float tv[4];
-        int cv[4], kv[4], hv[4];
-        vstore4(tn, 0, tv);
-        vstore4(ch, 0, cv);
-        vstore4(cnt, 0, kv);
-        vstore4(inside, 0, hv);
+        bvh_floatw ax = (bvh_loadw(0, n->lo_x) - ox) * ix, bx = (bvh_loadw(0, n->hi_x) - ox) * ix;
+        bvh_floatw ay = (bvh_loadw(0, n->lo_y) - oy) * iy, by = (bvh_loadw(0, n->hi_y) - oy) * iy;
+        bvh_floatw az = (bvh_loadw(0, n->lo_z) - oz) * iz, bz = (bvh_loadw(0, n->hi_z) - oz) * iz;
+        bvh_floatw tn = fmax(fmax(fmin(ax, bx), fmin(ay, by)), fmax(fmin(az, bz), (bvh_floatw)(0.0f)));
+        bvh_floatw tf = fmin(fmin(fmax(ax, bx), fmax(ay, by)), fmin(fmax(az, bz), (bvh_floatw)(tmax)));
+        bvh_intw cnt = bvh_loadw(0, n->count), ch = bvh_loadw(0, n->child);
+        bvh_intw inside = (tn <= tf * 1.0000008f) & (cnt >= 0);
+        /* Bit c of `hits`: child c's box is entered before tmax. */
+#if BVH_WIDTH == 8
+        bvh_intw bits = inside & (int8)(1, 2, 4, 8, 16, 32, 64, 128);
+        int hits = bits.s0 | bits.s1 | bits.s2 | bits.s3 | bits.s4 | bits.s5 | bits.s6 | bits.s7;
+#else
+        bvh_intw bits = inside & (int4)(1, 2, 4, 8);
+        int hits = bits.s0 | bits.s1 | bits.s2 | bits.s3;
+#endif
+        if (!hits) {
+            if (sp == 0) break;
+            node = stack[--sp];
+            continue;
+        }
+        float tv[BVH_WIDTH];
+        int cv[BVH_WIDTH], kv[BVH_WIDTH];
+        bvh_storew(tn, 0, tv);
+        bvh_storew(ch, 0, cv);
+        bvh_storew(cnt, 0, kv);
         /* Leaves first (they may shorten tmax), then the inner children hit
-         * before tmax, sorted by entry distance (insertion sort of at most 4). */
-        for (int c = 0; c < 4; ++c)
-            if (hv[c] && kv[c] > 0) {
-                for (int i = cv[c]; i < cv[c] + kv[c]; ++i)
-                    if (BVH_HIT(i)) {
-                        found = 1; tmax = hit->t;
-                        if (any_hit) return 1;
-                    }
-            }
-        float qt[4];
-        int qn[4], m = 0;
-        for (int c = 0; c < 4; ++c)
-            if (hv[c] && kv[c] == 0 && tv[c] < tmax) {
+         * before tmax, sorted by entry distance (insertion sort). */
+        int inner = 0;
+        for (int mk = hits; mk; mk &= mk - 1) {
+            int c = 31 - clz(mk & -mk);
+            if (kv[c] == 0) { inner |= 1 << c; continue; }
+            for (int i = cv[c]; i < cv[c] + kv[c]; ++i)
+                if (BVH_HIT(i)) {
+                    found = 1; tmax = hit->t;
+                    if (any_hit) return 1;
+                }
+        }
+        float qt[BVH_WIDTH];
+        int qn[BVH_WIDTH], m = 0;
+        for (int mk = inner; mk; mk &= mk - 1) {
+            int c = 31 - clz(mk & -mk);
+            if (tv[c] < tmax) {
                 int j = m++;
                 /* Any-hit rays too: nearest first finds an occluder sooner (unsorted
                  * measured 0.59-0.66 of Embree on the caustic's shadow rays, sorted 0.76-0.83). */
@@ -133,6 +159,7 @@ static inline int bvh_traverse(const __global BvhNode* nodes, const __global Tri
                 qt[j] = tv[c];
                 qn[j] = cv[c];
             }
+        }
         /* qt descending: push the far ones, go to the nearest. */
         if (m > 0) {
             for (int j = 0; j < m - 1; ++j)

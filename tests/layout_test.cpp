@@ -6,7 +6,7 @@
 using namespace mlt;
 
 // The host's own view, checked at compile time (STYLE.md 1).
-static_assert(sizeof(BvhNode) == 128, "BvhNode");
+static_assert(sizeof(BvhNode) == 32 * BVH_WIDTH, "BvhNode");
 static_assert(sizeof(TriGeom) == 48, "TriGeom");
 static_assert(sizeof(TriShade) == 128, "TriShade");
 static_assert(sizeof(Material) == 96, "Material");

@@ -294,14 +294,16 @@ int run_bench(const BenchSettings& b) {
             char nonce[64];
             std::snprintf(nonce, sizeof nonce, " -DMLT_BENCH_NONCE=%u", (unsigned)std::random_device{}());
             BuildStats cold, cached, gen_cold;
-            Device dev_cold(infos[di]);
-            dev_cold.program("integrators/pt.cl", program_defines(s, false) + nonce, &cold);
-            Device dev_cached(infos[di]);
-            dev_cached.program("integrators/pt.cl", program_defines(s, false) + nonce, &cached);
-            Device dev_gen(infos[di]);
-            dev_gen.program("integrators/pt.cl", program_defines(s, true) + nonce, &gen_cold);
-            std::printf("program pt.cl: cold %.2f s, from cache %.3f s%s; generic (all features) cold %.2f s\n",
-                        cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
+            if (!b.rays_only) {
+                Device dev_cold(infos[di]);
+                dev_cold.program("integrators/pt.cl", program_defines(s, false) + nonce, &cold);
+                Device dev_cached(infos[di]);
+                dev_cached.program("integrators/pt.cl", program_defines(s, false) + nonce, &cached);
+                Device dev_gen(infos[di]);
+                dev_gen.program("integrators/pt.cl", program_defines(s, true) + nonce, &gen_cold);
+                std::printf("program pt.cl: cold %.2f s, from cache %.3f s%s; generic (all features) cold %.2f s\n",
+                            cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
+            }
 
             const size_t nrays = 1 << 20;
             auto batches = make_rays(s, ref, nrays);
@@ -315,6 +317,13 @@ int run_bench(const BenchSettings& b) {
                 std::printf("%-22s %12.3g/s %12.3g/s %12.3g/s %8.2f\n", batches[i].kind.c_str(), ours, e1, em, ours / e1);
                 rj << (i ? ", " : "") << "{\"kind\": \"" << batches[i].kind << "\", \"ours\": " << ours
                    << ", \"embree_1\": " << e1 << ", \"embree_1M\": " << em << "}";
+            }
+            if (b.rays_only) {
+                js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": "
+                   << bvh.tris.size() << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "
+                   << bvh.nodes.size() << ", \"rays\": [" << rj.str() << "]}";
+                first_scene = false;
+                continue;
             }
             double bs_spec = 0, bs_gen = 0;
             double spec = samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_spec);

@@ -13,6 +13,7 @@ struct BenchSettings {
     int width = 256, height = 256;
     double seconds = 2.0;              // per throughput measurement
     int max_depth = 8;
+    bool rays_only = false;            // only the traversal figures (rays/s against Embree)
 };
 
 int run_bench(const BenchSettings& b);

@@ -35,7 +35,7 @@ static_assert(kMutationsPerChain == 50000, "update --chains in kUsage");
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
     "       mlt devices                        list OpenCL devices\n"
-    "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H]\n"
+    "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H] [--rays-only]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
     "       mlt compare IMAGE REFERENCE [--variance VAR.exr]\n"
     "                                          relMSE, RMSE, MAPE and mean luminance against a reference; with the\n"
@@ -134,6 +134,7 @@ static int cmd_bench(int argc, char** argv) {
         else if (a == "--width") b.width = (int)parse_number(a, next(), 1, 16384);
         else if (a == "--height") b.height = (int)parse_number(a, next(), 1, 16384);
         else if (a == "--max-depth") b.max_depth = (int)parse_number(a, next(), 1, 1000);
+        else if (a == "--rays-only") b.rays_only = true;
         else if (!a.empty() && a[0] == '-') usage_error("unknown bench option " + a);
         else b.scenes.push_back(a);
     }

@@ -24,8 +24,8 @@ struct Node {
 };
 struct Inner : Node {
     unsigned n;
-    RTCBounds bounds[4];
-    Node* child[4];
+    RTCBounds bounds[BVH_WIDTH];
+    Node* child[BVH_WIDTH];
 };
 struct Leaf : Node {
     int count;
@@ -33,7 +33,7 @@ struct Leaf : Node {
 };
 
 void* create_node(RTCThreadLocalAllocator alloc, unsigned int nchild, void*) {
-    MLT_CHECK(nchild >= 1 && nchild <= 4, "BVH4 expected");
+    MLT_CHECK(nchild >= 1 && nchild <= BVH_WIDTH, "BVH arity above BVH_WIDTH");
     void* mem = rtcThreadLocalAlloc(alloc, sizeof(Inner), 16);
     Inner* n = new (mem) Inner;
     n->leaf = false;
@@ -58,11 +58,9 @@ void* create_leaf(RTCThreadLocalAllocator alloc, const RTCBuildPrimitive* prims,
     return l;
 }
 
-float& lane(float4& v, int i) { return i == 0 ? v.x : i == 1 ? v.y : i == 2 ? v.z : v.w; }
-
 BvhNode empty_node() {
     BvhNode n{};
-    for (int i = 0; i < 4; ++i) { n.child[i] = -1; n.count[i] = -1; }
+    for (int i = 0; i < BVH_WIDTH; ++i) { n.child[i] = -1; n.count[i] = -1; }
     return n;
 }
 
@@ -72,8 +70,8 @@ struct Flattener {
     void emit_child(int node, int slot, const Node* c, const RTCBounds& b, int depth) {
         {
             BvhNode& n = out.nodes[node];
-            lane(n.lo_x, slot) = b.lower_x; lane(n.lo_y, slot) = b.lower_y; lane(n.lo_z, slot) = b.lower_z;
-            lane(n.hi_x, slot) = b.upper_x; lane(n.hi_y, slot) = b.upper_y; lane(n.hi_z, slot) = b.upper_z;
+            n.lo_x[slot] = b.lower_x; n.lo_y[slot] = b.lower_y; n.lo_z[slot] = b.lower_z;
+            n.hi_x[slot] = b.upper_x; n.hi_y[slot] = b.upper_y; n.hi_z[slot] = b.upper_z;
         }
         int child, count;
         if (c->leaf) {
@@ -126,8 +124,8 @@ FlatBvh build_bvh(const Scene& s, const BvhOptions& opt) {
     args.byteSize = sizeof(args);
     args.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
     args.buildFlags = RTC_BUILD_FLAG_NONE;
-    args.maxBranchingFactor = 4;
-    args.maxDepth = 30;  // the kernel's stack holds 3 per level (BVH_STACK = 96)
+    args.maxBranchingFactor = BVH_WIDTH;
+    args.maxDepth = BVH_MAX_DEPTH;  // the kernel's stack holds BVH_WIDTH - 1 per level
     args.sahBlockSize = 1;
     args.minLeafSize = 1;
     args.maxLeafSize = (unsigned)opt.max_leaf;
@@ -163,7 +161,7 @@ FlatBvh build_bvh(const Scene& s, const BvhOptions& opt) {
     }
     rtcReleaseBVH(bvh);
     MLT_CHECK(out.tris.size() == s.tris.size(), "every triangle lands in exactly one leaf");
-    MLT_CHECK(out.depth <= 30, "BVH deeper than the traversal stack allows");
+    MLT_CHECK(out.depth <= BVH_MAX_DEPTH, "BVH deeper than the traversal stack allows");
     out.build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return out;
 }

@@ -7,15 +7,21 @@
 #include "compat.h"
 MLT_BEGIN
 
-/* Four-wide BVH node holding its children's boxes in SoA (lane i of each
- * float4 is child i), so a ray tests all four with vector operations.
+/* BVH node of BVH_WIDTH children holding their boxes in SoA (element i of
+ * each bound array is child i), so a ray tests all of them with one vector
+ * operation per bound (float4 or float8 in the kernel).
  * count[i] > 0: child i is a leaf = triangles [child[i], child[i] + count[i]).
  * count[i] == 0: child[i] is an inner node index.
  * count[i] < 0: empty slot. See docs/bvh.md. */
+#ifndef BVH_WIDTH
+#define BVH_WIDTH 8
+#endif
+/* The builder's depth limit; the kernel's stack holds BVH_WIDTH - 1 entries per level. */
+#define BVH_MAX_DEPTH (BVH_WIDTH == 8 ? 16 : 30)
 typedef struct MLT_ALIGN16 {
-    float4 lo_x, hi_x, lo_y, hi_y, lo_z, hi_z;
-    int child[4];
-    int count[4];
+    float lo_x[BVH_WIDTH], hi_x[BVH_WIDTH], lo_y[BVH_WIDTH], hi_y[BVH_WIDTH], lo_z[BVH_WIDTH], hi_z[BVH_WIDTH];
+    int child[BVH_WIDTH];
+    int count[BVH_WIDTH];
 } BvhNode;
 
 /* Triangle vertices in BVH leaf order (w unused). */
