@@ -25,8 +25,8 @@ typedef int4 bvh_intw;
 typedef struct {
     float3 o, d, inv_d;
     float tmax;
-    /* watertight shear constants */
-    int kx, ky, kz;
+    /* watertight shear constants; perm puts axes kx, ky, kz into lanes x, y, z */
+    uint4 perm;
     float sx, sy, sz;
 } Ray;
 
@@ -48,7 +48,7 @@ static inline Ray make_ray(float3 o, float3 d, float tmax) {
     int kx = kz == 2 ? 0 : kz + 1;
     int ky = kx == 2 ? 0 : kx + 1;
     if (comp3(d, kz) < 0.0f) { int tmp = kx; kx = ky; ky = tmp; }
-    r.kx = kx; r.ky = ky; r.kz = kz;
+    r.perm = (uint4)((uint)kx, (uint)ky, (uint)kz, 3u);
     float dz = comp3(d, kz);
     r.sx = comp3(d, kx) / dz;
     r.sy = comp3(d, ky) / dz;
@@ -56,13 +56,15 @@ static inline Ray make_ray(float3 o, float3 d, float tmax) {
     return r;
 }
 
-/* Returns 1 and updates *hit if the triangle is hit in (0, tmax). */
+/* Returns 1 and updates *hit if the triangle is hit in (0, tmax). The vertices
+ * relative to the origin are permuted to (kx, ky, kz) by one shuffle each. */
 static inline int intersect_triangle(const Ray* r, const __global TriGeom* tri, float tmax, Hit* hit, int prim) {
-    float3 a = tri->p0.xyz - r->o, b = tri->p1.xyz - r->o, c = tri->p2.xyz - r->o;
-    float az = comp3(a, r->kz), bz = comp3(b, r->kz), cz = comp3(c, r->kz);
-    float ax = comp3(a, r->kx) - r->sx * az, ay = comp3(a, r->ky) - r->sy * az;
-    float bx = comp3(b, r->kx) - r->sx * bz, by = comp3(b, r->ky) - r->sy * bz;
-    float cx = comp3(c, r->kx) - r->sx * cz, cy = comp3(c, r->ky) - r->sy * cz;
+    float4 o = (float4)(r->o, 0.0f);
+    float4 a = shuffle(tri->p0 - o, r->perm), b = shuffle(tri->p1 - o, r->perm), c = shuffle(tri->p2 - o, r->perm);
+    float az = a.z, bz = b.z, cz = c.z;
+    float ax = a.x - r->sx * az, ay = a.y - r->sy * az;
+    float bx = b.x - r->sx * bz, by = b.y - r->sy * bz;
+    float cx = c.x - r->sx * cz, cy = c.y - r->sy * cz;
     float u = cx * by - cy * bx;
     float v = ax * cy - ay * cx;
     float w = bx * ay - by * ax;
