@@ -39,19 +39,19 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
         SamplePass p;
         p.scratch_bytes = lverts->bytes();
         p.run = [&dev, &gs, &film_buf, &rays, k, batch, lverts, seed, npix](unsigned first, unsigned n) {
-            for (unsigned smp = first; smp < first + n; ++smp)
-                for (size_t off = 0; off < npix; off += batch) {
-                    size_t count = std::min(batch, npix - off);
-                    cl_uint i = gs.bind(k, 0);
-                    set_arg(k, i++, film_buf);
-                    set_arg(k, i++, *lverts);
-                    set_arg(k, i++, rays);
-                    set_arg(k, i++, (cl_uint)seed);
-                    set_arg(k, i++, (cl_uint)off);
-                    set_arg(k, i++, (cl_uint)count);
-                    set_arg(k, i++, (cl_uint)smp);
-                    dev.run(k, count);
-                }
+            for (size_t off = 0; off < npix; off += batch) {
+                size_t count = std::min(batch, npix - off);
+                cl_uint i = gs.bind(k, 0);
+                set_arg(k, i++, film_buf);
+                set_arg(k, i++, *lverts);
+                set_arg(k, i++, rays);
+                set_arg(k, i++, (cl_uint)seed);
+                set_arg(k, i++, (cl_uint)off);
+                set_arg(k, i++, (cl_uint)count);
+                set_arg(k, i++, (cl_uint)first);
+                set_arg(k, i++, (cl_uint)n);
+                dev.run(k, count);
+            }
         };
         return p;
     };

@@ -130,12 +130,26 @@ MLT_FN int bsdf_has_transmission(const BsdfParams* p) { return p->transmission >
 #endif
 MLT_FN int bsdf_is_solid(const BsdfParams* p) { return bsdf_has_transmission(p) && !p->thin; }
 
-/* Lobe selection probabilities: diffuse, reflection, transmission. Driven by
- * the Fresnel weight at the normal so a glass picks reflect with ~F; every
- * lobe that exists keeps at least 10%/n so none starves (sampling stays valid). */
-MLT_FN float3 bsdf_lobe_probs(const BsdfParams* p, float cos_o, float eta) {
+/* max3 of fresnel_dielectric from the dielectric f0: Schlick's curve rises
+ * with f0 in every channel, so its largest channel is the one of max3(f0). */
+MLT_FN float fresnel_max(float m0, float c, float eta) {
+    if (eta < 1.0f) {
+        float sin2t = (1.0f - c * c) / (eta * eta);
+        if (sin2t >= 1.0f) return 1.0f;
+        c = sqrt(1.0f - sin2t);
+    }
+    float k = 1.0f - clamp(c, 0.0f, 1.0f);
+    float k5 = (k * k) * (k * k) * k;
+    return m0 + (1.0f - m0) * k5;
+}
+
+/* Lobe selection probabilities: diffuse, reflection, transmission, from fm =
+ * fresnel_max at the outgoing cosine. Driven by the Fresnel weight at the
+ * normal so a glass picks reflect with ~F; every lobe that exists keeps at
+ * least 10%/n so none starves (sampling stays valid). */
+MLT_FN float3 bsdf_lobe_probs_fm(const BsdfParams* p, float fm) {
     float m = p->metallic, t = p->transmission;
-    float fd = p->specular * max3(fresnel_dielectric(p, cos_o, eta));
+    float fd = p->specular * fm;
     float wd = (1.0f - m) * (1.0f - t) * (1.0f - fd);
     float ws = (1.0f - m) * fd + m;
     float wt = (1.0f - m) * t * (1.0f - fd);
@@ -143,12 +157,15 @@ MLT_FN float3 bsdf_lobe_probs(const BsdfParams* p, float cos_o, float eta) {
     int es = (1.0f - m) * p->specular > 0.0f || m > 0.0f;
     int et = bsdf_has_transmission(p);
     if (!et) { wt = 0.0f; wd = (1.0f - m) * (1.0f - fd); }
-    float n = (float)(ed + es + et);
+    int n = ed + es + et;
     float sum = wd + ws + wt;
-    if (n == 0.0f) return make_float3(0.0f, 0.0f, 0.0f);
-    float3 pr = sum > 0.0f ? make_float3(wd, ws, wt) / sum : make_float3(0.0f, 0.0f, 0.0f);
-    float3 fl = make_float3((float)ed, (float)es, (float)et) / n;
-    return pr * 0.9f + fl * 0.1f;
+    if (n == 0) return make_float3(0.0f, 0.0f, 0.0f);
+    float3 pr = sum > 0.0f ? make_float3(wd, ws, wt) * (0.9f / sum) : make_float3(0.0f, 0.0f, 0.0f);
+    float fl = n == 1 ? 0.1f : (n == 2 ? 0.05f : 0.1f / 3.0f);
+    return pr + make_float3((float)ed, (float)es, (float)et) * fl;
+}
+MLT_FN float3 bsdf_lobe_probs(const BsdfParams* p, float cos_o, float eta) {
+    return bsdf_lobe_probs_fm(p, fresnel_max(max3(dielectric_f0(p)), cos_o, eta));
 }
 
 /* Flip to the wo side; eta = n(far side) / n(wo side). */
@@ -249,18 +266,22 @@ MLT_FN float3 bsdf_eval_pdfs(const BsdfParams* p, float3 wo_in, float3 wi_in, fl
     float m = p->metallic, t = p->transmission, a = p->alpha;
     float3 h = normalize(wo + wi);
     float oh = dot(wo, h);
-    float3 fd = fresnel_dielectric(p, oh, eta);
+    float3 f0 = dielectric_f0(p);
+    float m0 = max3(f0);
+    float3 fd = eta < 1.0f ? fresnel_dielectric(p, oh, eta) : schlick3(f0, oh);
     float fdm = p->specular * max3(fd);
     float3 f = p->base * ((1.0f - m) * (1.0f - t) * (1.0f - fdm) * MLT_INV_PI);
-    float3 po = bsdf_lobe_probs(p, wo.z, eta), pi = bsdf_lobe_probs(p, wi.z, eta);
+    float3 po = bsdf_lobe_probs_fm(p, fresnel_max(m0, wo.z, eta)), pi = bsdf_lobe_probs_fm(p, fresnel_max(m0, wi.z, eta));
     float pf = po.x * wi.z * MLT_INV_PI, pr = pi.x * wo.z * MLT_INV_PI;
     if (!p->delta) {
         float d = ggx_d(h, a), lo = ggx_lambda(wo, a), li = ggx_lambda(wi, a);
         float3 fc = schlick3(p->base, oh);
-        f += (fd * ((1.0f - m) * p->specular) + fc * m) * (d / ((1.0f + lo + li) * 4.0f * wo.z * wi.z));
-        /* ggx_pdf_visible(w, h) / (4 w.h) = D / (4 w.z (1 + Lambda(w))) */
-        pf += po.y * d / (4.0f * wo.z * (1.0f + lo));
-        pr += pi.y * d / (4.0f * wi.z * (1.0f + li));
+        /* ggx_pdf_visible(w, h) / (4 w.h) = D / (4 w.z (1 + Lambda(w))); one reciprocal for the three quotients */
+        float A = wo.z * (1.0f + lo), B = wi.z * (1.0f + li), C = (1.0f + lo + li) * wo.z * wi.z;
+        float q = 0.25f * d / (A * B * C);
+        f += (fd * ((1.0f - m) * p->specular) + fc * m) * (q * A * B);
+        pf += po.y * (q * B * C);
+        pr += pi.y * (q * A * C);
     }
     *fwd = pf;
     *rev = pr;
