@@ -23,7 +23,7 @@ struct BvhOptions {
     float traversal_cost = 1.0f;    // SAH cost of a node relative to a triangle test
 };
 
-// Builds with rtcBuildBVH (RTC_BUILD_QUALITY_MEDIUM, four-wide nodes) and
+// Builds with rtcBuildBVH (RTC_BUILD_QUALITY_MEDIUM, eight-wide nodes) and
 // flattens depth-first: the first child of an inner node follows it; see docs/bvh.md.
 FlatBvh build_bvh(const Scene& s, const BvhOptions& opt = {});
 
