@@ -268,7 +268,7 @@ TEST_P(EnvAnalytic, MapWithABrightPatch) {
     mlt_test::check_furnace(quad_scene(), expected, integ == "pt" ? 64 : 256, 8, integ, 0, st);
 }
 
-INSTANTIATE_TEST_SUITE_P(Integrators, EnvAnalytic, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc"));
+INSTANTIATE_TEST_SUITE_P(Integrators, EnvAnalytic, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"));
 
 // The CLI: a file with no lights renders (exit 0) under the white sky with one
 // warning saying so; a missing or broken map is a one-line error naming it.

@@ -50,7 +50,8 @@ static const char* kUsage =
     "  --exposure EV         8-bit outputs: scale by 2^EV before the tone curve [0]\n"
     "  --tonemap NAME        8-bit outputs: clamp, aces (Narkowicz's fit) or agx [clamp]; linear outputs are untouched\n"
     "  --integrator NAME     pt (path tracer), bdpt (bidirectional path tracer), pssmlt (Kelemen PSSMLT),\n"
-    "                        mmlt (multiplexed MLT over bidirectional paths) or pmc (PMC-ERPT) [pt]\n"
+    "                        mmlt (multiplexed MLT over bidirectional paths), pmc (PMC-ERPT) or erpt (ERPT in\n"
+    "                        path space: lens perturbations of pt seeds, Cline 2005) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
@@ -87,9 +88,9 @@ static const char* kUsage =
     "                        [pssmlt 1/1024,1/128,1/16; pmc 1/1024,1/128]\n"
     "  --film-steps LIST     film steps: standard deviations in pixels of a move of the image point alone,\n"
     "                        every later number kept, or none [2,8]\n"
-    "  --chain-length L      pmc: mutations per chain [256]\n"
-    "  --seeds-per-chain S   pmc: seed paths per generation per chain started [256]\n"
-    "  --energy-quantum E    pmc: energy per chain e_d [0: total seed energy / chains per generation]\n"
+    "  --chain-length L      pmc, erpt: mutations per chain [pmc 256, erpt 64]\n"
+    "  --seeds-per-chain S   pmc, erpt: seed paths per generation per chain started [pmc 256, erpt 4]\n"
+    "  --energy-quantum E    pmc, erpt: energy per chain e_d [0: total seed energy / chains per generation]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
     "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
@@ -262,8 +263,8 @@ static Prepared prepare(const RenderSettings& st) {
     check_display(st.display);
     if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
     if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
-        st.integrator != "pmc")
-        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt or pmc");
+        st.integrator != "pmc" && st.integrator != "erpt")
+        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc or erpt");
     LoadOptions lo;
     lo.camera_name = st.camera;
     lo.width = st.width;

@@ -68,5 +68,6 @@ std::vector<double> adapt_weights(const std::vector<double>& w, const std::vecto
 
 RenderStats render_pssmlt(RenderContext& ctx, Film& film);  // also --integrator mmlt
 RenderStats render_pmc(RenderContext& ctx, Film& film);
+RenderStats render_erpt(RenderContext& ctx, Film& film);  // path-space ERPT, lens perturbations (erpt.cpp)
 
 }  // namespace mlt

@@ -52,8 +52,10 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     const RenderSettings& st = ctx.settings;
     const Scene& scene = ctx.scene;
     size_t npix = (size_t)scene.camera.width * scene.camera.height;
-    if (st.chain_length < 1) throw InputError("--chain-length must be at least 1");
-    if (st.seeds_per_chain < 1) throw InputError("--seeds-per-chain must be at least 1");
+    if (st.chain_length < 0) throw InputError("--chain-length must be at least 1");
+    if (st.seeds_per_chain < 0) throw InputError("--seeds-per-chain must be at least 1");
+    const int L = st.chain_length > 0 ? st.chain_length : 256;
+    const int spc = st.seeds_per_chain > 0 ? st.seeds_per_chain : 256;
     if (!(st.weight_floor >= 0 && st.weight_floor * MAX_KINDS < 1)) throw InputError("--weight-floor must be in [0, 1/8)");
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
@@ -74,7 +76,6 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     std::vector<long long> chains_history;
     std::vector<double> ed_history;
     bool any_energy = false;
-    const int L = st.chain_length;
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         auto pipeline = sh.open_pipeline(ctx, dev, di);
@@ -90,9 +91,9 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         // Seeds per generation: seeds_per_chain per chain of the population,
         // rounded up to whole passes over the pixels (uniform film density);
         // chains per generation: one per seeds_per_chain seeds, in full batches.
-        long long want = std::min<long long>((long long)st.seeds_per_chain * n, 1 << 26);
+        long long want = std::min<long long>((long long)spc * n, 1 << 26);
         int nseed = whole_passes(want, npix);
-        long long per_gen = ((long long)nseed / st.seeds_per_chain + n - 1) / n * n;
+        long long per_gen = ((long long)nseed / spc + n - 1) / n * n;
         std::vector<double> local(npix * 3, 0.0);
         bool cut = false;
         for (unsigned g = 0; !cut; ++g) {
@@ -175,7 +176,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     std::ostringstream o;
     o << "  \"generations\": " << generations << ",\n  \"chains_started\": " << sh.chains_total
       << ",\n  \"chains\": " << sh.population
-      << ",\n  \"bytes_per_chain\": " << sh.bytes_per_chain << ",\n  \"chain_length\": " << st.chain_length
+      << ",\n  \"bytes_per_chain\": " << sh.bytes_per_chain << ",\n  \"chain_length\": " << L
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
       << ",\n  \"longest_rejection_run\": " << sh.longest_run << ",\n  \"devices\": [";

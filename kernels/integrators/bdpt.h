@@ -449,7 +449,8 @@ static inline int bd_roulette(const Scene* s, Sampler* smp, int dim, int bounce,
     return 1;
 }
 
-static inline void bd_store(__global LightVertex* out, const BdVertex* v) {
+/* A vertex packed into the LightVertex layout and back (global memory keeps them so). */
+static inline LightVertex bd_pack(const BdVertex* v) {
     LightVertex lv;
     lv.p = (float4)(v->p, v->dvcm);
     lv.ng = (float4)(v->ng, v->dvc);
@@ -460,10 +461,9 @@ static inline void bd_store(__global LightVertex* out, const BdVertex* v) {
     lv.spec = (float4)(v->bp.spec_color, v->bp.transmission);
     lv.flags = (v->bp.thin ? LV_THIN : 0) | (v->bp.delta ? LV_DELTA : 0) | (v->flags & LV_ENV_FIRST) | (v->spec ? LV_SPEC : 0);
     lv.pad0 = lv.pad1 = lv.pad2 = 0;
-    *out = lv;
+    return lv;
 }
-static inline BdVertex bd_load(const __global LightVertex* in) {
-    LightVertex lv = *in;
+static inline BdVertex bd_unpack(LightVertex lv) {
     BdVertex v;
     v.p = lv.p.xyz; v.dvcm = lv.p.w;
     v.ng = lv.ng.xyz; v.dvc = lv.ng.w;
@@ -480,6 +480,8 @@ static inline BdVertex bd_load(const __global LightVertex* in) {
     v.emitter = -1;
     return v;
 }
+static inline void bd_store(__global LightVertex* out, const BdVertex* v) { *out = bd_pack(v); }
+static inline BdVertex bd_load(const __global LightVertex* in) { return bd_unpack(*in); }
 
 /* ---- Every strategy of one sample (the bdpt kernel) ---- */
 

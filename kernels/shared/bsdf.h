@@ -368,6 +368,40 @@ MLT_FN BsdfSample bsdf_sample_impl(const BsdfParams* p, float3 wo_in, float u_lo
     return s;
 }
 
+/* The delta lobe of a smooth surface (p->delta) for wo (local): its
+ * throughput (what bsdf_sample's weight is before the division by the lobe
+ * probability, radiance scale 1/eta^2 included) and direction *wi; transmit
+ * picks refraction (the thin sheet: straight through) over reflection. 0 if
+ * the lobe does not exist, or under total internal reflection. Lens
+ * perturbations retrace a path's specular vertices with it. */
+MLT_FN float3 bsdf_delta(const BsdfParams* p, float3 wo_in, int transmit, float3* wi_out) {
+    float3 zero = make_float3(0.0f, 0.0f, 0.0f);
+    float flip = wo_in.z < 0.0f ? -1.0f : 1.0f;
+    float3 dummy = wo_in, wo = wo_in;
+    float eta = bsdf_orient(p, &wo, &dummy);
+    if (!p->delta || wo.z <= 0.0f) return zero;
+    float m = p->metallic, t = p->transmission;
+    if (!transmit) {
+        if (!((1.0f - m) * p->specular > 0.0f || m > 0.0f)) return zero;
+        float3 fd = fresnel_dielectric(p, wo.z, eta);
+        float3 fc = schlick3(p->base, wo.z);
+        *wi_out = make_float3(-wo.x, -wo.y, wo.z * flip);
+        return fd * ((1.0f - m) * p->specular) + fc * m;
+    }
+    if (!bsdf_has_transmission(p)) return zero;
+    float fdm = p->specular * max3(fresnel_dielectric(p, wo.z, eta));
+    float scale = (1.0f - m) * t * (1.0f - fdm);
+    float3 wi;
+    if (p->thin) {
+        wi = -wo;
+    } else {
+        if (!refract_local(wo, make_float3(0.0f, 0.0f, 1.0f), eta, &wi)) return zero;
+        scale /= eta * eta;
+    }
+    *wi_out = make_float3(wi.x, wi.y, wi.z * flip);
+    return p->base * scale;
+}
+
 MLT_FN BsdfSample bsdf_sample(const BsdfParams* p, float3 wo, float u_lobe, float u1, float u2) {
     return bsdf_sample_impl(p, wo, u_lobe, u1, u2, 0);
 }

@@ -55,6 +55,19 @@ MLT_FN float2 sample_triangle(float u1, float u2) {
 }
 
 /* Veach's power heuristic, beta = 2. */
+/* Film offset of a lens perturbation (Veach 1997 §11.4.2): radius with
+ * density proportional to 1/r on [r1, r2] pixels, angle uniform; symmetric
+ * (an offset and its negative have the same density, lens_offset_pdf). */
+MLT_FN float2 lens_offset(float r1, float r2, float u1, float u2) {
+    float r = r2 * exp(-log(r2 / r1) * u1);
+    float c, sn = mlt_sincos(6.28318530717958647692f * u2, &c);
+    return make_float2(r * c, r * sn);
+}
+/* Its density per unit film area at radius r. */
+MLT_FN float lens_offset_pdf(float r1, float r2, float r) {
+    return (r >= r1 && r <= r2) ? 1.0f / (6.28318530717958647692f * r * r * log(r2 / r1)) : 0.0f;
+}
+
 MLT_FN float power_heuristic(float pa, float pb) {
     float a = pa * pa, b = pb * pb;
     return (a + b) > 0.0f ? a / (a + b) : 0.0f;

@@ -157,6 +157,27 @@ typedef struct MLT_ALIGN16 {
     int pad0, pad1, pad2;
 } LightVertex;
 
+/* Path-space state of an ERPT chain under lens perturbations (kernels/
+ * integrators/lens.h): the path x1 .. xk split at its first non-specular
+ * vertex x_{m+1}. The camera side (the film point u and the lobes of the m
+ * leading specular vertices) is what a perturbation retraces; the rest is
+ * fixed: the next vertex x_{m+2} (`anchor`, a surface or the light's point or
+ * direction) and the factor `suffix` of everything after it (rgb, up to a
+ * scalar, which cancels in acceptance and in f/F). */
+#define PS_EMITTER 0            /* x_{m+1} is on an emitter: the path ends there */
+#define PS_LIGHT 1              /* x_{m+2} is a light point (area, point, spot) or a direction (distant, sky) */
+#define PS_ANCHOR 2             /* x_{m+2} is a surface vertex; more follow */
+#define PS_MAX_SPEC 8           /* leading specular vertices a perturbation retraces */
+typedef struct MLT_ALIGN16 {
+    float4 u;                   /* film position; z: F = luminance of f; w: as int, kind | m << 4 | lobes << 8 */
+    float4 f;                   /* rgb: f(x) in film measure (times the suffix's scale); w: as int, light index */
+    float4 suffix;              /* rgb; w: 1 if the light end is at infinity */
+    float4 lp;                  /* PS_LIGHT: the light point, or the direction toward a light at infinity */
+    float4 ln;                  /* PS_LIGHT: the area light's normal (0 for punctual lights) */
+    float4 le;                  /* PS_LIGHT: emitted radiance (area, at lp; sky, distant) or intensity (point, spot) */
+    LightVertex anchor;         /* PS_ANCHOR: x_{m+2}; its wo is the direction toward x_{m+3} */
+} PathState;
+
 /* Primary-sample layout of a bidirectional sample (bdpt and mmlt): dims 0, 1
  * film, 2 the MMLT strategy, then three streams interleaved (as pbrt-v3's
  * MLT sampler) in blocks of four: numbers 4j .. 4j + 3 of stream k at

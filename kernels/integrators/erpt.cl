@@ -1,0 +1,76 @@
+/* erpt.cl: energy redistribution path tracing in path space (lens.h).
+ * erpt_seed: one pt sample per pixel; deposits the paths no perturbation can
+ *   move, keeps one movable path (seeds[pixel]) and its energy (energy[pixel]).
+ *   reads: scene; writes: film, seeds, energy, ray_count.
+ * erpt_chains: chain id starts at seeds[starts[id]] and makes `steps` lens
+ *   perturbations, depositing ed / steps of energy after each (expected
+ *   values: the proposal with weight a, the current path with 1 - a).
+ *   reads: scene, seeds, starts; writes: film, ray_count, stats (accepted,
+ *   proposed, chains that could not evaluate their seed, summed jump in
+ *   pixels x 1024 of the accepted moves). */
+#include "lens.h"
+
+__kernel void erpt_seed(SCENE_PARAMS, __global float* film, __global PathState* seeds, __global float* energy,
+                        __global uint* ray_count, uint seed, uint sample) {
+    int pix = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int w = info->camera.width, h = info->camera.height;
+    if (pix >= w * h) return;
+    Sampler smp = sampler_pt(seed, 0x65727074u, (uint)pix, sample);
+    float fx = (float)(pix % w) + sampler_get(&smp, 0), fy = (float)(pix / w) + sampler_get(&smp, 1);
+    PathState x;
+    float e = 0.0f;
+    uint rays = 0;
+    float3 c = lens_seed(&s, &smp, fx, fy, &x, &e, &rays);
+    if (bd_nonzero(c)) film_splat(film, info, fx, fy, c);
+    energy[pix] = e;
+    if (e > 0.0f) seeds[pix] = x;
+    atomic_add(ray_count, rays);
+}
+
+__kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global PathState* seeds,
+                          const __global uint* starts, __global uint* ray_count, __global uint* stats, uint count,
+                          uint steps, float ed, uint seed, uint gen) {
+    uint id = get_global_id(0);
+    if (id >= count) return;
+    Scene s = make_scene(SCENE_ARGS);
+    PathState x = seeds[starts[id]];
+    uint rays = 0;
+    float r2 = lens_r2(&s);
+    float3 fx = lens_eval(&s, &x, x.u.x, x.u.y, &rays) * x.suffix.xyz;
+    float Fx = luminance(fx);
+    float dep = ed / (float)steps;
+    if (!(Fx > 0.0f) || !isfinite(Fx)) {
+        /* The seed's path does not evaluate as its structure says (a
+         * shading-normal case pt let through): its energy stays where it is. */
+        float3 c = x.f.xyz;
+        float lc = luminance(c);
+        if (lc > 0.0f && isfinite(lc)) film_splat(film, info, x.u.x, x.u.y, c * (ed / lc));
+        atomic_add(ray_count, rays);
+        atomic_inc(stats + 2);
+        return;
+    }
+    float ux = x.u.x, uy = x.u.y;
+    uint acc = 0;
+    float jump = 0.0f;
+    for (uint l = 0; l < steps; ++l) {
+        Rand4 r = rng4(seed, gen, id, l, 0u, 0x6c656e73u);
+        float2 off = lens_offset(LENS_R1, r2, uint_to_unit(r.x), uint_to_unit(r.y));
+        float vx = ux + off.x, vy = uy + off.y;
+        float3 fy = lens_eval(&s, &x, vx, vy, &rays) * x.suffix.xyz;
+        float Fy = luminance(fy);
+        if (!(Fy > 0.0f) || !isfinite(Fy)) { Fy = 0.0f; fy = (float3)(0.0f); }
+        float a = fmin(1.0f, Fy / Fx);
+        if (a > 0.0f) film_splat(film, info, vx, vy, fy * (dep * a / Fy));
+        if (a < 1.0f) film_splat(film, info, ux, uy, fx * (dep * (1.0f - a) / Fx));
+        if (uint_to_unit(r.z) < a) {
+            ux = vx; uy = vy; fx = fy; Fx = Fy;
+            ++acc;
+            jump += length(off);
+        }
+    }
+    atomic_add(ray_count, rays);
+    atomic_add(stats + 0, acc);
+    atomic_add(stats + 1, steps);
+    atomic_add(stats + 3, (uint)(jump * 1024.0f / (float)max(1u, steps)));
+}

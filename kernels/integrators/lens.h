@@ -1,0 +1,343 @@
+/* lens.h: energy redistribution (Cline, Talbot and Egbert 2005, ERPT) over
+ * Veach's lens perturbation (Veach 1997 §11.4.2), in path space.
+ *
+ * Measure. A path x1 .. xk is parameterised by its film point u instead of
+ * x1 (the pinhole's importance times G(x0, x1) over |du/dA(x1)| is the
+ * constant our film normalisation divides by, as in pt), and a specular
+ * vertex's delta collapses the area integral of the vertex after it, leaving
+ * its throughput. With x_{m+1} the first non-specular vertex, the
+ * coordinates are (u, x_{m+2}, ..., xk) and
+ *   f(x) = prod_{i<=m} rho_i * f_s(x_{m+1}) |ns.w| |ng_{m+2}.w| / d^2 * f_s(x_{m+2}) * suffix
+ * (cosines as pt weighs them: the shading cosine where the BSDF scatters,
+ * the geometric one where the segment lands), the suffix being everything
+ * after x_{m+2}, fixed under the perturbation.
+ *
+ * The perturbation moves u by an offset of density 1/r on [r1, r2] pixels
+ * (symmetric), retraces the m specular vertices with the same lobes
+ * (bsdf_delta), requires x_{m+1} to land on a non-specular surface, and
+ * reconnects it to x_{m+2}. The map is a translation in these coordinates and
+ * its own inverse under the negated offset, so T(x->y) = T(y->x) and the
+ * acceptance is min(1, F(y)/F(x)), F the luminance of f. Paths whose
+ * x_{m+2} scatters by a delta lobe cannot be perturbed (no other y reaches
+ * it) and neither can paths with more than PS_MAX_SPEC leading specular
+ * vertices: their seeds are deposited as they are.
+ *
+ * Seeds: pt's estimator (NEE and BSDF-sampled emission, MIS) split into its
+ * paths; each path that can be perturbed is a candidate with energy the
+ * luminance of its weighted contribution, one of them is kept by weighted
+ * reservoir sampling with the sum of their energies (so the energy density
+ * placed on paths is F, as ERPT needs), the others are deposited directly. */
+#ifndef MLT_LENS_H
+#define MLT_LENS_H
+#include "bdpt.h"
+#include "path.h"
+
+#define LENS_R1 0.1f  /* pixels: Veach's lower bound */
+
+static inline float lens_r2(const Scene* s) {
+    /* 5% of the larger image side, as small steps for redistribution, at least 2 pixels */
+    return fmax(2.0f, 0.05f * (float)max(s->info->camera.width, s->info->camera.height));
+}
+
+static inline int ps_kind(const PathState* x) { return as_int(x->u.w) & 15; }
+static inline int ps_m(const PathState* x) { return (as_int(x->u.w) >> 4) & 15; }
+static inline int ps_lobes(const PathState* x) { return as_int(x->u.w) >> 8; }
+
+/* f of the path through film point (fx, fy) with x's camera-side structure
+ * (kind, specular lobes, anchor or light end), the suffix left out; 0 if
+ * that path does not exist (leaves the film, misses, meets another kind of
+ * surface, is occluded). */
+static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, float fy, uint* rays) {
+    float3 zero = (float3)(0.0f);
+    Camera c = s->info->camera;
+    if (!(fx >= 0.0f && fx < (float)c.width && fy >= 0.0f && fy < (float)c.height)) return zero;
+    int kind = ps_kind(x), m = ps_m(x), lobes = ps_lobes(x);
+    float r = s->info->scene_center.w;
+    float3 o;
+    float3 d = camera_ray(c, fx, fy, &o);
+    float3 thr = (float3)(1.0f);
+    for (int i = 0;; ++i) {
+        Hit hit;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &hit)) {
+#ifdef HAS_ENV_LIGHT
+            const __global Light* env = scene_env(s);
+            if (i == m && kind == PS_EMITTER && x->suffix.w != 0.0f && env) return thr * env_radiance(env, s->env, d);
+#endif
+            return zero;
+        }
+        BdVertex v = bd_vertex(s, &hit, o, d);
+        if (i == m) {
+            if (kind == PS_EMITTER) return x->suffix.w != 0.0f ? zero : thr * v.le;
+            float3 w;
+            float d2 = 1.0f;
+            float3 end;  /* the fixed vertex's factor: light emission and cosine, or f_s(x_{m+2}) and cosine */
+            if (kind == PS_LIGHT) {
+                const __global Light* l = s->lights + as_int(x->f.w);
+                if (x->suffix.w != 0.0f) {
+                    w = x->lp.xyz;
+                    end = x->le.xyz;
+                } else {
+                    float3 v2 = x->lp.xyz - v.p;
+                    d2 = dot(v2, v2);
+                    if (!(d2 > 0.0f)) return zero;
+                    w = v2 * rsqrt(d2);
+                    float3 ln = x->ln.xyz;
+                    if (ln.x != 0.0f || ln.y != 0.0f || ln.z != 0.0f) {
+                        float cl = -dot(ln, w);
+                        if (!(cl > 0.0f)) return zero;  /* one-sided emitter */
+                        end = x->le.xyz * cl;
+                    } else {
+                        float att = 1.0f;
+#ifdef HAS_PUNCTUAL_LIGHTS
+                        if (l->type == LIGHT_SPOT) att = spot_falloff(l, dot(l->axis.xyz, -w));
+#endif
+                        end = x->le.xyz * att;
+                    }
+                }
+            } else {
+                BdVertex a = bd_unpack(x->anchor);
+                float3 v2 = a.p - v.p;
+                d2 = dot(v2, v2);
+                if (!(d2 > 0.0f)) return zero;
+                w = v2 * rsqrt(d2);
+                float af, ar;
+                end = bd_eval(&a, -w, a.wo, &af, &ar) * fabs(dot(a.ng, w));
+            }
+            if (!bd_nonzero(end)) return zero;
+            float pf, pr;
+            float3 fy = bd_eval(&v, v.wo, w, &pf, &pr);
+            if (!bd_nonzero(fy)) return zero;
+            float3 val = thr * fy * end * (fabs(dot(v.ns, w)) / d2);
+            int vis;
+            if (kind == PS_LIGHT && x->suffix.w != 0.0f) vis = bd_visible_inf(s, v.p, v.ng, w, rays);
+            else if (kind == PS_LIGHT) vis = bd_visible(s, v.p, v.ng, x->lp.xyz, x->ln.xyz, rays);
+            else {
+                BdVertex a = bd_unpack(x->anchor);
+                vis = bd_visible(s, v.p, v.ng, a.p, a.ng, rays);
+            }
+            return vis ? val : zero;
+        }
+        /* A leading specular vertex: the same delta lobe as x's. */
+        if (!v.bp.delta) return zero;
+        float3 t, b;
+        make_frame(v.ns, &t, &b);
+        float3 wo = to_local(v.wo, t, b, v.ns), wi;
+        float3 rho = bsdf_delta(&v.bp, wo, (lobes >> i) & 1, &wi);
+        if (!bd_nonzero(rho)) return zero;
+        float3 wiw = from_local(wi, t, b, v.ns);
+        int reflect = wi.z * wo.z > 0.0f;
+        float side = dot(wiw, v.ng) * dot(v.wo, v.ng);
+        if (reflect ? side <= 0.0f : side >= 0.0f) return zero;
+        thr *= rho;
+        o = offset_ray_origin(v.p, dot(wiw, v.ng) > 0.0f ? v.ng : -v.ng, r);
+        d = wiw;
+    }
+}
+
+/* Weighted reservoir of one candidate path (energy e): kept with probability e / (sum so far). */
+static inline int ps_reservoir(float* sum, float e, float u) {
+    if (!(e > 0.0f) || !isfinite(e)) return 0;
+    *sum += e;
+    return u * *sum < e;
+}
+
+/* A pt sample through (fx, fy) split into its paths (see the top): the
+ * unperturbable ones' contributions are returned (to be deposited as they
+ * are), one perturbable path is kept in *x with *energy the sum of the
+ * perturbable ones' energies (0 if none). x->f holds its contribution's
+ * colour until the chain evaluates it. */
+static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy, PathState* x, float* energy,
+                               uint* rays) {
+    const __global SceneInfo* info = s->info;
+    float3 o;
+    float3 d = camera_ray(info->camera, fx, fy, &o);
+    float3 direct = (float3)(0.0f);
+    float3 beta = (float3)(1.0f);
+    float prev_pdf = 0.0f;
+    int prev_delta = 1;
+    float3 prev_p = o;
+    float3 prev_n = (float3)(0.0f, 0.0f, 1.0f);
+    float sum = 0.0f;
+    int lead = 0, lobes = 0;     /* leading delta bounces (while all bounces so far were delta) and their lobes */
+    int all_delta = 1;
+    int movable = 1;             /* the path so far can be perturbed (anchor non-delta, lead <= PS_MAX_SPEC) */
+    float3 suf = (float3)(1.0f); /* product past the anchor (colour only: scalars cancel) */
+    LightVertex anchor;
+    int have_anchor = 0;
+    int cand = 0;                /* candidates so far, for the reservoir's numbers */
+    int rbase = path_dims(info->max_depth);
+    *energy = 0.0f;
+    for (int depth = 0;; ++depth) {
+        Hit hit;
+        ++*rays;
+        /* z_{depth+1}: index i = depth + 1; x_{m+1} is z_{lead+1} once a non-delta bounce happened. */
+        int i = depth + 1;
+        if (!scene_intersect(s, o, d, INFINITY, &hit)) {
+#ifdef HAS_ENV_LIGHT
+            const __global Light* env = scene_env(s);
+            if (env) {
+                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d, prev_n));
+                float3 c = beta * env_radiance(env, s->env, d) * w;
+                /* The sky as the end: reached from x_{m+1} (a light at infinity) or past the anchor. */
+                int ok = movable && (all_delta ? lead <= PS_MAX_SPEC : 1);
+                if (ok && bd_nonzero(c)) {
+                    PathState y;
+                    int kind = all_delta ? PS_EMITTER : (have_anchor ? PS_ANCHOR : PS_LIGHT);
+                    y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
+                    y.f = (float4)(c, as_float(env ? (int)(env - s->lights) : 0));
+                    y.suffix = (float4)(have_anchor ? suf * env_radiance(env, s->env, d) : (float3)(1.0f), 1.0f);
+                    y.lp = (float4)(d, 0.0f);
+                    y.ln = (float4)(0.0f);
+                    y.le = (float4)(env_radiance(env, s->env, d), 0.0f);
+                    if (have_anchor) y.anchor = anchor;
+                    if (kind == PS_ANCHOR) y.suffix.w = 0.0f;
+                    if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
+                } else {
+                    direct += c;
+                }
+            }
+#endif
+            break;
+        }
+        Surface sf = surface_at(s, &hit, o, d);
+        int base = CAMERA_DIMS + depth * PATH_DIMS;
+        float3 wo_w = -d;
+
+        float3 le = material_emission(s, &sf);
+        if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
+            float w = 1.0f;
+#ifdef HAS_AREA_LIGHTS
+            if (!prev_delta && sf.emitter >= 0) w = power_heuristic(prev_pdf, light_pdf_area(s, sf.emitter, prev_p, sf.p));
+#endif
+            float3 c = beta * le * w;
+            /* Kinds: all bounces delta -> the emitter is x_{m+1}; the emitter is
+             * x_{m+2} (lead + 2 == i) -> a light point; further -> past the anchor. */
+            int kind = all_delta ? PS_EMITTER : (lead + 2 == i ? PS_LIGHT : PS_ANCHOR);
+            int ok = all_delta ? lead <= PS_MAX_SPEC : movable;
+            if (ok) {
+                PathState y;
+                y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
+                y.f = (float4)(c, as_float(0));
+                y.suffix = (float4)(kind == PS_ANCHOR ? suf * le : (float3)(1.0f), 0.0f);
+                y.lp = (float4)(sf.p, 0.0f);
+                y.ln = (float4)(sf.ng, 0.0f);
+                y.le = (float4)(le, 0.0f);
+                if (kind == PS_ANCHOR) y.anchor = anchor;
+                if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
+            } else {
+                direct += c;
+            }
+        }
+        if (depth >= info->max_depth) break;
+
+        BsdfParams bp = material_params(s, &sf);
+        float3 n = sf.ns, ng = sf.ng;
+        if (!bsdf_is_solid(&bp) && dot(wo_w, ng) < 0.0f) { n = -n; ng = -ng; }
+        float3 t, b;
+        make_frame(n, &t, &b);
+        float3 wo = to_local(wo_w, t, b, n);
+
+        LightSample ls;
+        if (sample_light(s, sf.p, n, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
+                         sampler_get(smp, base + DIM_LIGHT_V), &ls)) {
+            float3 wi = to_local(ls.wi, t, b, n);
+            float3 f = bsdf_eval(&bp, wo, wi);
+            float side = dot(ls.wi, ng) * dot(wo_w, ng);
+            int ok = wi.z * wo.z > 0.0f ? side > 0.0f : side < 0.0f;
+            if ((f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) && ok) {
+                float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng, info->scene_center.w);
+                float tmax = ls.dist;
+                float3 dir = ls.wi;
+                if (!ls.is_delta && !ls.at_infinity) {
+                    float3 v = offset_ray_origin(ls.lp, ls.ln, info->scene_center.w) - po;
+                    tmax = length(v);
+                    dir = v / tmax;
+                }
+                ++*rays;
+                if (!scene_occluded(s, po, dir, tmax)) {
+                    float w = ls.is_delta ? 1.0f : power_heuristic(ls.pdf, bsdf_pdf(&bp, wo, wi));
+                    float3 c = beta * f * ls.L * (fabs(wi.z) * w / ls.pdf);
+                    /* This vertex is x_{m+1} (all delta so far: the light is x_{m+2}), the
+                     * anchor (lead + 2 == i: the light is past it), or past the anchor. */
+                    int kind = all_delta ? PS_LIGHT : PS_ANCHOR;
+                    int mv = all_delta ? lead <= PS_MAX_SPEC : movable;
+                    if (mv) {
+                        PathState y;
+                        y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
+                        y.f = (float4)(c, as_float(ls.light));
+                        y.lp = (float4)(ls.at_infinity ? ls.wi : ls.lp, 0.0f);
+                        y.ln = (float4)(ls.is_delta || ls.at_infinity ? (float3)(0.0f) : ls.ln, 0.0f);
+                        /* emission (area, distant, sky) or intensity (point, spot: the falloff is re-evaluated) */
+                        const __global Light* l = s->lights + ls.light;
+                        float3 em = ls.L;
+                        if (ls.is_delta && !ls.at_infinity) em = l->radiance.xyz;
+                        y.le = (float4)(em, 0.0f);
+                        if (kind == PS_LIGHT) {
+                            y.suffix = (float4)((float3)(1.0f), ls.at_infinity ? 1.0f : 0.0f);
+                        } else if (lead + 2 == i) {
+                            /* NEE from the anchor itself: it is this vertex, its next vertex the light point */
+                            BdVertex a;
+                            a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = ls.wi; a.beta = (float3)(0.0f);
+                            a.dvcm = a.dvc = 0.0f; a.bp = bp; a.flags = 0; a.spec = 0;
+                            y.anchor = bd_pack(&a);
+                            y.suffix = (float4)(ls.L, 0.0f);
+                        } else {
+                            y.anchor = anchor;
+                            y.suffix = (float4)(suf * f * ls.L, 0.0f);
+                        }
+                        if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
+                    } else {
+                        direct += c;
+                    }
+                }
+            }
+        }
+
+        BsdfSample bs = bsdf_sample(&bp, wo, sampler_get(smp, base + DIM_LOBE), sampler_get(smp, base + DIM_BSDF_U),
+                                    sampler_get(smp, base + DIM_BSDF_V));
+        if (!bs.valid) break;
+        float3 wi_w = from_local(bs.wi, t, b, n);
+        int reflect = bs.wi.z * wo.z > 0.0f;
+        float side = dot(wi_w, ng) * dot(wo_w, ng);
+        if (reflect ? side <= 0.0f : side >= 0.0f) break;
+        /* Path structure: leading delta bounces, the anchor (the vertex after x_{m+1}), the suffix. */
+        if (all_delta) {
+            if (bs.is_delta) {
+                if (lead < 24) lobes |= (reflect ? 0 : 1) << lead;
+                ++lead;
+            } else {
+                all_delta = 0;  /* this vertex is x_{m+1} */
+            }
+        } else if (!have_anchor) {
+            /* this vertex is x_{m+2}: the anchor, facing its next vertex */
+            BdVertex a;
+            a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = wi_w; a.beta = (float3)(0.0f);
+            a.dvcm = a.dvc = 0.0f; a.bp = bp; a.flags = 0; a.spec = 0;
+            anchor = bd_pack(&a);
+            have_anchor = 1;
+            if (bs.is_delta) movable = 0;
+        } else {
+            suf *= bs.weight;
+        }
+        if (all_delta && lead > PS_MAX_SPEC) movable = 0;
+        beta *= bs.weight;
+        if (!(max3(beta) > 0.0f) || !isfinite(max3(beta))) break;
+        prev_pdf = bs.pdf;
+        prev_delta = bs.is_delta;
+        prev_p = sf.p;
+        prev_n = n;
+        float bmax = max3(beta);
+        if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
+            float q = fmax(0.05f, 1.0f - bmax);
+            if (sampler_get(smp, base + DIM_RR) < q) break;
+            beta /= 1.0f - q;
+        }
+        o = offset_ray_origin(sf.p, dot(wi_w, ng) > 0.0f ? ng : -ng, info->scene_center.w);
+        d = wi_w;
+    }
+    *energy = sum;
+    return direct;
+}
+
+#endif
