@@ -352,6 +352,10 @@ int run_bench(const BenchSettings& b) {
                         "evaluate %.2f ms, accept %.2f ms, splat %.2f ms\n",
                         b.max_depth, mm.chains, mm.bytes_per_chain, mm.fused_mps, mm.staged_mps, mm.stage_ms[0],
                         mm.stage_ms[1], mm.stage_ms[2], mm.stage_ms[3]);
+            double bs_er = 0;
+            double erpt = samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_er, "erpt");
+            std::printf("erpt (lens perturbations) path evaluations/s: %.3g (seeds and perturbations); %zu bytes per chain\n",
+                        erpt, sizeof(PathState));
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
                << ", \"load_s\": " << load_s << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "
                << bvh.nodes.size() << ", \"scene_device_bytes\": " << scene_bytes
@@ -359,6 +363,7 @@ int run_bench(const BenchSettings& b) {
                << ", \"build_cached_s\": " << cached.seconds << ", \"build_generic_cold_s\": " << gen_cold.seconds
                << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen
                << ", \"bdpt_samples_per_s\": " << bdpt << ", \"bdpt_bytes_per_sample\": " << bd_bytes
+               << ", \"erpt_evaluations_per_s\": " << erpt << ", \"erpt_bytes_per_chain\": " << sizeof(PathState)
                << ", \"mmlt_mutations_per_s\": " << mm.fused_mps << ", \"mmlt_bytes_per_chain\": " << mm.bytes_per_chain
                << ", \"mmlt_stage_ms\": {\"mutate\": " << mm.stage_ms[0] << ", \"evaluate\": " << mm.stage_ms[1]
                << ", \"accept\": " << mm.stage_ms[2] << ", \"splat\": " << mm.stage_ms[3] << "}"
