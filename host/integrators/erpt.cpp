@@ -55,7 +55,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
         Buffer seeds = dev.alloc(npix * sizeof(PathState), nullptr, "ERPT seed paths");
         Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "ERPT seed energies");
         Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(4 * sizeof(cl_uint), nullptr, "ERPT counters");
+        Buffer stats = dev.alloc(5 * sizeof(cl_uint), nullptr, "ERPT counters");
         size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
         Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "ERPT chain starts");
         RngKey key = chain_rng_key(st.seed, di);
@@ -101,7 +101,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
                 dev.run(kc, list.size());
             }
             dev.read(film_b, host.data(), host.size() * sizeof(float));
-            cl_uint r = 0, cs[4] = {0, 0, 0, 0};
+            cl_uint r = 0, cs[5] = {0, 0, 0, 0, 0};
             dev.read(rays, &r, sizeof r);
             dev.read(stats, cs, sizeof cs);
             dev.fill_zero(film_b);
@@ -118,6 +118,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
             accepted += cs[0];
             immobile += cs[2];
             jump_sum += (double)cs[3] / 1024.0 * (double)L;
+            sh.longest_run = std::max(sh.longest_run, (unsigned)cs[4]);
             if (di == 0) chains_history.push_back((long long)list.size());
         }
     }, [&] {
@@ -136,10 +137,13 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     double jump = accepted ? jump_sum / (double)accepted : 0.0;
     std::ostringstream o;
     o << "  \"generations\": " << passes << ",\n  \"chains_started\": " << sh.chains_total
+      << ",\n  \"chains\": " << (passes > 0 ? (double)sh.chains_total / passes : 0.0)
       << ",\n  \"bytes_per_chain\": " << sizeof(PathState) << ",\n  \"chain_length\": " << L
+      << ",\n  \"longest_rejection_run\": " << sh.longest_run
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
-      << ",\n  \"kinds\": [{\"name\": \"lens\", \"proposed\": " << sh.mutations << ", \"accepted_fraction\": " << acc
+      << ",\n  \"kinds\": [{\"name\": \"lens\", \"proposed\": " << sh.mutations << ", \"acceptance\": " << acc
+      << ", \"accepted_fraction\": " << acc
       << ", \"mean_jump_px\": " << jump << "}],\n  \"chains_unevaluable\": " << immobile
       << ",\n  \"chains_per_generation\": [";
     for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
@@ -148,8 +152,8 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     char buf[256];
     std::snprintf(buf, sizeof buf,
                   "erpt: %.0f generations, %lld chains started (%zu bytes each), lens perturbation: %llu proposed, "
-                  "accepted %.3f, mean jump %.2f px\n",
-                  passes, sh.chains_total, sizeof(PathState), sh.mutations, acc, jump);
+                  "accepted %.3f, mean jump %.2f px, longest rejection run %u\n",
+                  passes, sh.chains_total, sizeof(PathState), sh.mutations, acc, jump, sh.longest_run);
     rs.extra_text = buf;
     double sum = 0;
     for (double v : sh.film) sum += v;

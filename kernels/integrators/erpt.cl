@@ -6,8 +6,9 @@
  *   perturbations, depositing ed / steps of energy after each (expected
  *   values: the proposal with weight a, the current path with 1 - a).
  *   reads: scene, seeds, starts; writes: film, ray_count, stats (accepted,
- *   proposed, chains that could not evaluate their seed, summed jump in
- *   pixels x 1024 of the accepted moves). */
+ *   proposed, chains that could not evaluate their seed, summed per-chain
+ *   mean jump in pixels x 1024 of the accepted moves, longest run of
+ *   rejections). */
 #include "lens.h"
 
 __kernel void erpt_seed(SCENE_PARAMS, __global float* film, __global PathState* seeds, __global float* energy,
@@ -51,7 +52,7 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
         return;
     }
     float ux = x.u.x, uy = x.u.y;
-    uint acc = 0;
+    uint acc = 0, run = 0, longest = 0;
     float jump = 0.0f;
     for (uint l = 0; l < steps; ++l) {
         Rand4 r = rng4(seed, gen, id, l, 0u, 0x6c656e73u);
@@ -67,10 +68,14 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
             ux = vx; uy = vy; fx = fy; Fx = Fy;
             ++acc;
             jump += length(off);
+            run = 0;
+        } else {
+            longest = max(longest, ++run);
         }
     }
     atomic_add(ray_count, rays);
     atomic_add(stats + 0, acc);
     atomic_add(stats + 1, steps);
     atomic_add(stats + 3, (uint)(jump * 1024.0f / (float)max(1u, steps)));
+    atomic_max(stats + 4, longest);
 }
