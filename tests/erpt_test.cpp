@@ -56,7 +56,10 @@ TEST(Erpt, LensOffsetFollowsItsDensity) {
 // colour of the contribution pt's walk recorded for it: f and C differ by
 // the scalar pdf / MIS weight only, so their chromaticities agree (5e-3 of
 // the largest channel: float rounding of products of up to 64 factors;
-// observed at most 1.8e-3 on the Cornell box, 4e-16 on the caustic). On the caustic, paths seen through the glass (m >= 1
+// observed at most 1.8e-3 on the Cornell box, 4e-16 on the caustic). A
+// caustic path E D S+ L (caustic perturbation) is evaluated from its light,
+// through its specular vertices, to the camera: it must also land on its own
+// film point (1e-2 px). On the caustic, paths seen through the glass (m >= 1
 // leading specular vertices) must be among them. At most 1% may fail to
 // evaluate (shading-normal cases the walk's checks and the state's differ on;
 // erpt deposits those where they are, counted in "chains_unevaluable").
@@ -69,21 +72,25 @@ TEST(Erpt, SeedStateReproducesItsPath) {
         Program& prog = dev.program("tests/lens_test.cl", program_defines(ls.scene, false));
         cl_kernel k = prog.kernel("lens_check");
         const size_t npix = 64 * 64;
-        Buffer out = dev.alloc(npix * 8 * sizeof(float), nullptr, "lens check");
-        size_t kept = 0, failed = 0, off = 0, through_glass = 0;
+        Buffer out = dev.alloc(npix * 10 * sizeof(float), nullptr, "lens check");
+        size_t kept = 0, failed = 0, off = 0, through_glass = 0, caustics = 0, moved = 0;
         double worst = 0;
-        for (unsigned seed = 1; seed <= 4; ++seed) {
+        // pt finds the floor's caustic (E D S S L) about once in 16k samples: more of them on the caustic.
+        const unsigned seeds = std::string(name) == "caustic" ? 128 : 4;
+        for (unsigned seed = 1; seed <= seeds; ++seed) {
             cl_uint i = gs.bind(k, 0);
             set_arg(k, i++, out);
             set_arg(k, i++, (cl_uint)seed);
             dev.run(k, npix);
-            std::vector<float> r(npix * 8);
+            std::vector<float> r(npix * 10);
             dev.read(out, r.data(), r.size() * sizeof(float));
             for (size_t p = 0; p < npix; ++p) {
-                const float* o = &r[8 * p];
+                const float* o = &r[10 * p];
                 if (o[7] < 0) continue;
                 ++kept;
-                if ((int)o[7] >= 16) ++through_glass;
+                int kind = (int)o[7] % 16;
+                if (kind == PS_CAUSTIC) ++caustics;
+                else if ((int)o[7] >= 16) ++through_glass;
                 double lc = 0.2126 * o[0] + 0.7152 * o[1] + 0.0722 * o[2];
                 double lf = 0.2126 * o[4] + 0.7152 * o[5] + 0.0722 * o[6];
                 ASSERT_TRUE(std::isfinite(lf)) << name << " pixel " << p;
@@ -94,14 +101,21 @@ TEST(Erpt, SeedStateReproducesItsPath) {
                 e /= big;
                 worst = std::max(worst, e);
                 if (e > 5e-3) ++off;
+                // A caustic path is retraced from its light: it must land where the camera saw it.
+                if (std::hypot(o[8], o[9]) > 1e-2) ++moved;
             }
         }
-        std::printf("%s: %zu seeds kept, %zu do not evaluate, %zu of another colour (worst %.2e), %zu through glass\n",
-                    name, kept, failed, off, worst, through_glass);
+        std::printf("%s: %zu seeds kept, %zu do not evaluate, %zu of another colour (worst %.2e), %zu seen through "
+                    "glass, %zu caustics (E D S+ L), %zu landing more than 0.01 px away\n",
+                    name, kept, failed, off, worst, through_glass, caustics, moved);
         EXPECT_GT(kept, 100u);  // the door is dark: 116 of 4 x 4096 samples carry light
         EXPECT_LE(failed, kept / 100) << name;
         EXPECT_EQ(off, 0u) << name;
-        if (std::string(name) == "caustic") EXPECT_GT(through_glass, 20u);
+        EXPECT_EQ(moved, 0u) << name;
+        if (std::string(name) == "caustic") {
+            EXPECT_GT(through_glass, 500u);
+            EXPECT_GT(caustics, 5u);
+        }
     }
 }
 

@@ -34,8 +34,10 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
     std::atomic<unsigned long long> next{0};    // generation numbers, unique over the devices
     double passes = 0;                              // generations merged (one seed per pixel each)
-    unsigned long long accepted = 0, immobile = 0;
-    double jump_sum = 0;
+    struct Kind {
+        double proposed = 0, accepted = 0, jump = 0;
+    } kinds[2];                                  // lens, caustic
+    unsigned long long immobile = 0;
     std::vector<long long> chains_history;
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
@@ -55,7 +57,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
         Buffer seeds = dev.alloc(npix * sizeof(PathState), nullptr, "ERPT seed paths");
         Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "ERPT seed energies");
         Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(5 * sizeof(cl_uint), nullptr, "ERPT counters");
+        Buffer stats = dev.alloc(8 * sizeof(cl_uint), nullptr, "ERPT counters");
         size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
         Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "ERPT chain starts");
         RngKey key = chain_rng_key(st.seed, di);
@@ -101,23 +103,26 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
                 dev.run(kc, list.size());
             }
             dev.read(film_b, host.data(), host.size() * sizeof(float));
-            cl_uint r = 0, cs[5] = {0, 0, 0, 0, 0};
+            cl_uint r = 0, cs[8] = {0, 0, 0, 0, 0, 0, 0, 0};
             dev.read(rays, &r, sizeof r);
             dev.read(stats, cs, sizeof cs);
             dev.fill_zero(film_b);
             dev.fill_zero(rays);
             dev.fill_zero(stats);
-            sh.launched(di, (double)npix + (double)cs[1], t0);
-            sh.spent += npix + cs[1];
+            sh.launched(di, (double)npix + (double)cs[1] + (double)cs[6], t0);
+            sh.spent += npix + cs[1] + cs[6];
             std::lock_guard<std::mutex> lk(sh.mu);
             for (size_t p = 0; p < host.size(); ++p) sh.film[p] += host[p];
             passes += 1;
-            sh.mutations += cs[1];
+            sh.mutations += cs[1] + cs[6];
             sh.rays += r;
             sh.chains_total += (long long)list.size();
-            accepted += cs[0];
+            for (int k = 0; k < 2; ++k) {
+                kinds[k].proposed += cs[k ? 6 : 1];
+                kinds[k].accepted += cs[k ? 5 : 0];
+                kinds[k].jump += (double)cs[k ? 7 : 3] / 1024.0 * (double)L;
+            }
             immobile += cs[2];
-            jump_sum += (double)cs[3] / 1024.0 * (double)L;
             sh.longest_run = std::max(sh.longest_run, (unsigned)cs[4]);
             if (di == 0) chains_history.push_back((long long)list.size());
         }
@@ -133,8 +138,18 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     RenderStats rs = sh.stats("erpt", err);
     rs.samples = (unsigned long long)(passes * (double)npix) + sh.mutations;
     rs.uniform_samples = passes * (double)npix;
-    double acc = sh.mutations ? (double)accepted / (double)sh.mutations : 0.0;
-    double jump = accepted ? jump_sum / (double)accepted : 0.0;
+    const char* names[2] = {"lens", "caustic"};
+    std::ostringstream kj, kt;
+    for (int k = 0; k < 2; ++k) {
+        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
+        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
+        kj << (k ? ", " : "") << "{\"name\": \"" << names[k] << "\", \"proposed\": " << kinds[k].proposed
+           << ", \"acceptance\": " << acc << ", \"accepted_fraction\": " << acc << ", \"mean_jump_px\": " << jump << "}";
+        char b[160];
+        std::snprintf(b, sizeof b, "%s%s perturbation: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
+                      names[k], kinds[k].proposed, acc, jump);
+        kt << b;
+    }
     std::ostringstream o;
     o << "  \"generations\": " << passes << ",\n  \"chains_started\": " << sh.chains_total
       << ",\n  \"chains\": " << (passes > 0 ? (double)sh.chains_total / passes : 0.0)
@@ -142,19 +157,15 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
       << ",\n  \"longest_rejection_run\": " << sh.longest_run
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
-      << ",\n  \"kinds\": [{\"name\": \"lens\", \"proposed\": " << sh.mutations << ", \"acceptance\": " << acc
-      << ", \"accepted_fraction\": " << acc
-      << ", \"mean_jump_px\": " << jump << "}],\n  \"chains_unevaluable\": " << immobile
+      << ",\n  \"kinds\": [" << kj.str() << "],\n  \"chains_unevaluable\": " << immobile
       << ",\n  \"chains_per_generation\": [";
     for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
     o << "]";
     rs.extra_json = o.str();
     char buf[256];
-    std::snprintf(buf, sizeof buf,
-                  "erpt: %.0f generations, %lld chains started (%zu bytes each), lens perturbation: %llu proposed, "
-                  "accepted %.3f, mean jump %.2f px, longest rejection run %u\n",
-                  passes, sh.chains_total, sizeof(PathState), sh.mutations, acc, jump, sh.longest_run);
-    rs.extra_text = buf;
+    std::snprintf(buf, sizeof buf, "erpt: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n  ",
+                  passes, sh.chains_total, sizeof(PathState), sh.longest_run);
+    rs.extra_text = buf + kt.str() + "\n";
     double sum = 0;
     for (double v : sh.film) sum += v;
     if (err.empty() && passes > 0 && !(sum > 0))

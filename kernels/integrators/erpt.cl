@@ -3,12 +3,12 @@
  *   move, keeps one movable path (seeds[pixel]) and its energy (energy[pixel]).
  *   reads: scene; writes: film, seeds, energy, ray_count.
  * erpt_chains: chain id starts at seeds[starts[id]] and makes `steps` lens
- *   perturbations, depositing ed / steps of energy after each (expected
+ *   perturbations (caustic perturbations for E D S+ L paths), depositing ed / steps of energy after each (expected
  *   values: the proposal with weight a, the current path with 1 - a).
  *   reads: scene, seeds, starts; writes: film, ray_count, stats (accepted,
  *   proposed, chains that could not evaluate their seed, summed per-chain
  *   mean jump in pixels x 1024 of the accepted moves, longest run of
- *   rejections). */
+ *   rejections; then accepted, proposed and jump of caustic perturbations). */
 #include "lens.h"
 
 __kernel void erpt_seed(SCENE_PARAMS, __global float* film, __global PathState* seeds, __global float* energy,
@@ -38,7 +38,10 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
     PathState x = seeds[starts[id]];
     uint rays = 0;
     float r2 = lens_r2(&s);
-    float3 fx = lens_eval(&s, &x, x.u.x, x.u.y, &rays) * x.suffix.xyz;
+    int caustic = ps_kind(&x) == PS_CAUSTIC;
+    float ux, uy;
+    float3 fx = ps_eval_self(&s, &x, &ux, &uy, &rays);
+    float3 w = x.anchor.wo.xyz;  /* caustic: the direction leaving the light */
     float Fx = luminance(fx);
     float dep = ed / (float)steps;
     if (!(Fx > 0.0f) || !isfinite(Fx)) {
@@ -51,31 +54,40 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
         atomic_inc(stats + 2);
         return;
     }
-    float ux = x.u.x, uy = x.u.y;
     uint acc = 0, run = 0, longest = 0;
     float jump = 0.0f;
     for (uint l = 0; l < steps; ++l) {
         Rand4 r = rng4(seed, gen, id, l, 0u, 0x6c656e73u);
-        float2 off = lens_offset(LENS_R1, r2, uint_to_unit(r.x), uint_to_unit(r.y));
-        float vx = ux + off.x, vy = uy + off.y;
-        float3 fy = lens_eval(&s, &x, vx, vy, &rays) * x.suffix.xyz;
+        float vx, vy;
+        float3 fy, w2 = w;
+        if (caustic) {
+            w2 = caustic_dir(w, uint_to_unit(r.x), uint_to_unit(r.y));
+            fy = caustic_eval(&s, &x, w2, &vx, &vy, &rays);
+        } else {
+            float2 off = lens_offset(LENS_R1, r2, uint_to_unit(r.x), uint_to_unit(r.y));
+            vx = ux + off.x;
+            vy = uy + off.y;
+            fy = lens_eval(&s, &x, vx, vy, &rays) * x.suffix.xyz;
+        }
         float Fy = luminance(fy);
         if (!(Fy > 0.0f) || !isfinite(Fy)) { Fy = 0.0f; fy = (float3)(0.0f); }
         float a = fmin(1.0f, Fy / Fx);
         if (a > 0.0f) film_splat(film, info, vx, vy, fy * (dep * a / Fy));
         if (a < 1.0f) film_splat(film, info, ux, uy, fx * (dep * (1.0f - a) / Fx));
         if (uint_to_unit(r.z) < a) {
-            ux = vx; uy = vy; fx = fy; Fx = Fy;
+            jump += length((float2)(vx - ux, vy - uy));
+            ux = vx; uy = vy; fx = fy; Fx = Fy; w = w2;
             ++acc;
-            jump += length(off);
             run = 0;
         } else {
             longest = max(longest, ++run);
         }
     }
+    /* stats: [0, 1, 3] lens accepted, proposed, jump; [5, 6, 7] the same for caustic perturbations */
+    int k = caustic ? 5 : 0;
     atomic_add(ray_count, rays);
-    atomic_add(stats + 0, acc);
-    atomic_add(stats + 1, steps);
-    atomic_add(stats + 3, (uint)(jump * 1024.0f / (float)max(1u, steps)));
+    atomic_add(stats + k, acc);
+    atomic_add(stats + k + 1, steps);
+    atomic_add(stats + (caustic ? 7 : 3), (uint)(jump * 1024.0f / (float)max(1u, steps)));
     atomic_max(stats + 4, longest);
 }

@@ -135,6 +135,81 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
     }
 }
 
+/* Caustic perturbation (Veach 1997 §11.4.3) of E D S^m L paths: the
+ * direction w leaving the light point z toward x_{m+1} turns by an angle of
+ * density 1/theta on [CAUSTIC_T1, CAUSTIC_T2] (radians, about a uniform
+ * azimuth: symmetric in w and w'), the m specular vertices are retraced from
+ * the light with the same lobes, and the non-specular vertex it lands on is
+ * seen by the camera, wherever on the film that is. The path's f over the
+ * proposal's density is then, up to the density (which cancels) and a
+ * constant, what light tracing weighs such a path with (t = 1 in bdpt.h:
+ * importance transport, the adjoint BSDF, Veach's shading-normal factor), so
+ * the acceptance is min(1, F(y) / F(x)) of that weight. */
+#define CAUSTIC_T1 1e-4f
+#define CAUSTIC_T2 0.1f
+
+static inline float3 caustic_dir(float3 w, float u1, float u2) {
+    float th = CAUSTIC_T2 * exp(-log(CAUSTIC_T2 / CAUSTIC_T1) * u1);
+    float c, sn = mlt_sincos(6.28318530717958647692f * u2, &c);
+    float3 t, b;
+    make_frame(w, &t, &b);
+    float ct, st = mlt_sincos(th, &ct);
+    return normalize(w * ct + (t * c + b * sn) * st);
+}
+
+/* The caustic path of x leaving its light point along w: its light-tracing
+ * weight (0 if it leaves x's family) and its film position. */
+static inline float3 caustic_eval(const Scene* s, const PathState* x, float3 w, float* fx, float* fy, uint* rays) {
+    float3 zero = (float3)(0.0f);
+    int m = ps_m(x), lobes = ps_lobes(x);
+    BdVertex z = bd_unpack(x->anchor);
+    float cz = dot(z.ng, w);
+    if (!(cz > 0.0f)) return zero;  /* one-sided emitter */
+    float r = s->info->scene_center.w;
+    float3 thr = x->le.xyz * cz;
+    float3 o = offset_ray_origin(z.p, z.ng, r), d = w;
+    for (int i = 0; i <= m; ++i) {
+        Hit hit;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &hit)) return zero;
+        BdVertex v = bd_vertex(s, &hit, o, d);
+        if (i == m) {
+            v.beta = thr;
+            return bd_to_camera(s, &v, 0, fx, fy, rays);
+        }
+        if (!v.bp.delta) return zero;
+        /* From the light the last specular vertex comes first; lobes are in camera order. */
+        int lobe = (lobes >> (m - 1 - i)) & 1;
+        float3 t, b;
+        make_frame(v.ns, &t, &b);
+        float3 wo = to_local(v.wo, t, b, v.ns), wi;
+        float3 rho = bsdf_delta(&v.bp, wo, lobe, &wi);
+        if (!bd_nonzero(rho)) return zero;
+        float3 wiw = from_local(wi, t, b, v.ns);
+        int reflect = wi.z * wo.z > 0.0f;
+        float side = dot(wiw, v.ng) * dot(v.wo, v.ng);
+        if (reflect ? side <= 0.0f : side >= 0.0f) return zero;
+        if (!reflect && bsdf_is_solid(&v.bp)) {  /* importance: no radiance scale (as bd_scatter) */
+            float eta = wo.z > 0.0f ? v.bp.ior : 1.0f / v.bp.ior;
+            rho *= eta * eta;
+        }
+        float cs = fabs(wi.z);
+        rho *= cs > 0.0f ? bd_light_cos(&v, wiw) / cs : 0.0f;
+        thr *= rho;
+        o = offset_ray_origin(v.p, dot(wiw, v.ng) > 0.0f ? v.ng : -v.ng, r);
+        d = wiw;
+    }
+    return zero;
+}
+
+/* f of x's own path (either family) and its film position. */
+static inline float3 ps_eval_self(const Scene* s, const PathState* x, float* fx, float* fy, uint* rays) {
+    if (ps_kind(x) == PS_CAUSTIC) return caustic_eval(s, x, x->anchor.wo.xyz, fx, fy, rays);
+    *fx = x->u.x;
+    *fy = x->u.y;
+    return lens_eval(s, x, x->u.x, x->u.y, rays) * x->suffix.xyz;
+}
+
 /* Weighted reservoir of one candidate path (energy e): kept with probability e / (sum so far). */
 static inline int ps_reservoir(float* sum, float e, float u) {
     if (!(e > 0.0f) || !isfinite(e)) return 0;
@@ -160,6 +235,8 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
     float3 prev_n = (float3)(0.0f, 0.0f, 1.0f);
     float sum = 0.0f;
     int lead = 0, lobes = 0;     /* leading delta bounces (while all bounces so far were delta) and their lobes */
+    int post = 0, plobes = 0;    /* delta bounces right after a non-specular x1 (caustic paths E D S+ L) */
+    int caustic = 1;             /* every bounce after x1 so far was delta (with lead == 0) */
     int all_delta = 1;
     int movable = 1;             /* the path so far can be perturbed (anchor non-delta, lead <= PS_MAX_SPEC) */
     float3 suf = (float3)(1.0f); /* product past the anchor (colour only: scalars cancel) */
@@ -215,7 +292,29 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
              * x_{m+2} (lead + 2 == i) -> a light point; further -> past the anchor. */
             int kind = all_delta ? PS_EMITTER : (lead + 2 == i ? PS_LIGHT : PS_ANCHOR);
             int ok = all_delta ? lead <= PS_MAX_SPEC : movable;
-            if (ok) {
+#ifdef HAS_AREA_LIGHTS
+            /* E D S^post L on an area light: the caustic perturbation's family. */
+            if (!all_delta && lead == 0 && caustic && post >= 1 && post + 2 == i && post <= PS_MAX_SPEC &&
+                sf.emitter >= 0) {
+                PathState y;
+                y.u = (float4)(fx, fy, 0.0f, as_float(PS_CAUSTIC | post << 4 | plobes << 8));
+                y.f = (float4)(c, as_float(sf.emitter));
+                y.suffix = (float4)((float3)(1.0f), 0.0f);
+                y.lp = (float4)(sf.p, 0.0f);
+                y.ln = (float4)(sf.ng, 0.0f);
+                y.le = (float4)(le, 0.0f);
+                BdVertex a;
+                a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = wo_w; a.beta = (float3)(0.0f);
+                a.dvcm = a.dvc = 0.0f; a.flags = 0; a.spec = 0;
+                a.bp.base = (float3)(0.0f); a.bp.spec_color = (float3)(0.0f); a.bp.metallic = 0.0f; a.bp.alpha = 1.0f;
+                a.bp.specular = 0.0f; a.bp.ior = 1.5f; a.bp.transmission = 0.0f; a.bp.thin = 0; a.bp.delta = 0;
+                y.anchor = bd_pack(&a);
+                if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
+                ok = -1;
+            }
+#endif
+            if (ok < 0) {
+            } else if (ok) {
                 PathState y;
                 y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
                 y.f = (float4)(c, as_float(0));
@@ -302,6 +401,15 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
         float side = dot(wi_w, ng) * dot(wo_w, ng);
         if (reflect ? side <= 0.0f : side >= 0.0f) break;
         /* Path structure: leading delta bounces, the anchor (the vertex after x_{m+1}), the suffix. */
+        if (!all_delta) {
+            /* After x1: the delta run of a caustic path E D S+ */
+            if (bs.is_delta && caustic) {
+                if (post < 24) plobes |= (reflect ? 0 : 1) << post;
+                ++post;
+            } else {
+                caustic = 0;
+            }
+        }
         if (all_delta) {
             if (bs.is_delta) {
                 if (lead < 24) lobes |= (reflect ? 0 : 1) << lead;

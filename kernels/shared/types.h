@@ -167,6 +167,9 @@ typedef struct MLT_ALIGN16 {
 #define PS_EMITTER 0            /* x_{m+1} is on an emitter: the path ends there */
 #define PS_LIGHT 1              /* x_{m+2} is a light point (area, point, spot) or a direction (distant, sky) */
 #define PS_ANCHOR 2             /* x_{m+2} is a surface vertex; more follow */
+#define PS_CAUSTIC 3            /* E D S^m L (caustic perturbation): x1 not specular, x2 .. x_{m+1} specular,
+                                   x_{m+2} on an area light: anchor.p, .ng its point and normal, anchor.wo the
+                                   direction from it toward x_{m+1}; le its emission; lobes in camera order */
 #define PS_MAX_SPEC 8           /* leading specular vertices a perturbation retraces */
 typedef struct MLT_ALIGN16 {
     float4 u;                   /* film position; z: F = luminance of f; w: as int, kind | m << 4 | lobes << 8 */
