@@ -254,8 +254,7 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
 #ifdef HAS_ENV_LIGHT
             const __global Light* env = scene_env(s);
             if (env) {
-                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d, prev_n));
-                float3 c = beta * env_radiance(env, s->env, d) * w;
+                float3 c = beta * env_radiance(env, s->env, d) * pt_env_weight(s, env, d, prev_delta, prev_pdf, prev_n);
                 /* The sky as the end: reached from x_{m+1} (a light at infinity) or past the anchor. */
                 int ok = movable && (all_delta ? lead <= PS_MAX_SPEC : 1);
                 if (ok && bd_nonzero(c)) {
@@ -283,11 +282,7 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
 
         float3 le = material_emission(s, &sf);
         if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
-            float w = 1.0f;
-#ifdef HAS_AREA_LIGHTS
-            if (!prev_delta && sf.emitter >= 0) w = power_heuristic(prev_pdf, light_pdf_area(s, sf.emitter, prev_p, sf.p));
-#endif
-            float3 c = beta * le * w;
+            float3 c = beta * le * pt_emission_weight(s, &sf, prev_delta, prev_pdf, prev_p);
             /* Kinds: all bounces delta -> the emitter is x_{m+1}; the emitter is
              * x_{m+2} (lead + 2 == i) -> a light point; further -> past the anchor. */
             int kind = all_delta ? PS_EMITTER : (lead + 2 == i ? PS_LIGHT : PS_ANCHOR);
@@ -330,76 +325,51 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
         }
         if (depth >= info->max_depth) break;
 
-        BsdfParams bp = material_params(s, &sf);
-        float3 n = sf.ns, ng = sf.ng;
-        if (!bsdf_is_solid(&bp) && dot(wo_w, ng) < 0.0f) { n = -n; ng = -ng; }
-        float3 t, b;
-        make_frame(n, &t, &b);
-        float3 wo = to_local(wo_w, t, b, n);
-
+        PtVertex pv = pt_vertex(s, &sf, wo_w);
         LightSample ls;
-        if (sample_light(s, sf.p, n, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
-                         sampler_get(smp, base + DIM_LIGHT_V), &ls)) {
-            float3 wi = to_local(ls.wi, t, b, n);
-            float3 f = bsdf_eval(&bp, wo, wi);
-            float side = dot(ls.wi, ng) * dot(wo_w, ng);
-            int ok = wi.z * wo.z > 0.0f ? side > 0.0f : side < 0.0f;
-            if ((f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) && ok) {
-                float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng, info->scene_center.w);
-                float tmax = ls.dist;
-                float3 dir = ls.wi;
-                if (!ls.is_delta && !ls.at_infinity) {
-                    float3 v = offset_ray_origin(ls.lp, ls.ln, info->scene_center.w) - po;
-                    tmax = length(v);
-                    dir = v / tmax;
+        float3 f;
+        float3 cn = pt_nee(s, smp, base, sf.p, &pv, &ls, &f, rays);
+        if (bd_nonzero(cn)) {
+            float3 c = beta * cn;
+            /* This vertex is x_{m+1} (all delta so far: the light is x_{m+2}), the
+             * anchor (lead + 2 == i: the light is past it), or past the anchor. */
+            int kind = all_delta ? PS_LIGHT : PS_ANCHOR;
+            int mv = all_delta ? lead <= PS_MAX_SPEC : movable;
+            if (mv) {
+                PathState y;
+                y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
+                y.f = (float4)(c, as_float(ls.light));
+                y.lp = (float4)(ls.at_infinity ? ls.wi : ls.lp, 0.0f);
+                y.ln = (float4)(ls.is_delta || ls.at_infinity ? (float3)(0.0f) : ls.ln, 0.0f);
+                /* emission (area, distant, sky) or intensity (point, spot: the falloff is re-evaluated) */
+                const __global Light* l = s->lights + ls.light;
+                float3 em = ls.L;
+                if (ls.is_delta && !ls.at_infinity) em = l->radiance.xyz;
+                y.le = (float4)(em, 0.0f);
+                if (kind == PS_LIGHT) {
+                    y.suffix = (float4)((float3)(1.0f), ls.at_infinity ? 1.0f : 0.0f);
+                } else if (lead + 2 == i) {
+                    /* NEE from the anchor itself: it is this vertex, its next vertex the light point */
+                    BdVertex a;
+                    a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = ls.wi; a.beta = (float3)(0.0f);
+                    a.dvcm = a.dvc = 0.0f; a.bp = pv.bp; a.flags = 0; a.spec = 0;
+                    y.anchor = bd_pack(&a);
+                    y.suffix = (float4)(ls.L, 0.0f);
+                } else {
+                    y.anchor = anchor;
+                    y.suffix = (float4)(suf * f * ls.L, 0.0f);
                 }
-                ++*rays;
-                if (!scene_occluded(s, po, dir, tmax)) {
-                    float w = ls.is_delta ? 1.0f : power_heuristic(ls.pdf, bsdf_pdf(&bp, wo, wi));
-                    float3 c = beta * f * ls.L * (fabs(wi.z) * w / ls.pdf);
-                    /* This vertex is x_{m+1} (all delta so far: the light is x_{m+2}), the
-                     * anchor (lead + 2 == i: the light is past it), or past the anchor. */
-                    int kind = all_delta ? PS_LIGHT : PS_ANCHOR;
-                    int mv = all_delta ? lead <= PS_MAX_SPEC : movable;
-                    if (mv) {
-                        PathState y;
-                        y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
-                        y.f = (float4)(c, as_float(ls.light));
-                        y.lp = (float4)(ls.at_infinity ? ls.wi : ls.lp, 0.0f);
-                        y.ln = (float4)(ls.is_delta || ls.at_infinity ? (float3)(0.0f) : ls.ln, 0.0f);
-                        /* emission (area, distant, sky) or intensity (point, spot: the falloff is re-evaluated) */
-                        const __global Light* l = s->lights + ls.light;
-                        float3 em = ls.L;
-                        if (ls.is_delta && !ls.at_infinity) em = l->radiance.xyz;
-                        y.le = (float4)(em, 0.0f);
-                        if (kind == PS_LIGHT) {
-                            y.suffix = (float4)((float3)(1.0f), ls.at_infinity ? 1.0f : 0.0f);
-                        } else if (lead + 2 == i) {
-                            /* NEE from the anchor itself: it is this vertex, its next vertex the light point */
-                            BdVertex a;
-                            a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = ls.wi; a.beta = (float3)(0.0f);
-                            a.dvcm = a.dvc = 0.0f; a.bp = bp; a.flags = 0; a.spec = 0;
-                            y.anchor = bd_pack(&a);
-                            y.suffix = (float4)(ls.L, 0.0f);
-                        } else {
-                            y.anchor = anchor;
-                            y.suffix = (float4)(suf * f * ls.L, 0.0f);
-                        }
-                        if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
-                    } else {
-                        direct += c;
-                    }
-                }
+                if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
+            } else {
+                direct += c;
             }
         }
 
-        BsdfSample bs = bsdf_sample(&bp, wo, sampler_get(smp, base + DIM_LOBE), sampler_get(smp, base + DIM_BSDF_U),
-                                    sampler_get(smp, base + DIM_BSDF_V));
-        if (!bs.valid) break;
-        float3 wi_w = from_local(bs.wi, t, b, n);
-        int reflect = bs.wi.z * wo.z > 0.0f;
-        float side = dot(wi_w, ng) * dot(wo_w, ng);
-        if (reflect ? side <= 0.0f : side >= 0.0f) break;
+        BsdfSample bs;
+        float3 o2 = o, d2 = d;
+        if (!pt_continue(s, smp, base, depth, sf.p, &pv, &beta, &bs, &o2, &d2)) break;
+        float3 wi_w = d2;
+        int reflect = bs.wi.z * pv.wo.z > 0.0f;
         /* Path structure: leading delta bounces, the anchor (the vertex after x_{m+1}), the suffix. */
         if (!all_delta) {
             /* After x1: the delta run of a caustic path E D S+ */
@@ -421,7 +391,7 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
             /* this vertex is x_{m+2}: the anchor, facing its next vertex */
             BdVertex a;
             a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = wi_w; a.beta = (float3)(0.0f);
-            a.dvcm = a.dvc = 0.0f; a.bp = bp; a.flags = 0; a.spec = 0;
+            a.dvcm = a.dvc = 0.0f; a.bp = pv.bp; a.flags = 0; a.spec = 0;
             anchor = bd_pack(&a);
             have_anchor = 1;
             if (bs.is_delta) movable = 0;
@@ -429,20 +399,12 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
             suf *= bs.weight;
         }
         if (all_delta && lead > PS_MAX_SPEC) movable = 0;
-        beta *= bs.weight;
-        if (!(max3(beta) > 0.0f) || !isfinite(max3(beta))) break;
         prev_pdf = bs.pdf;
         prev_delta = bs.is_delta;
         prev_p = sf.p;
-        prev_n = n;
-        float bmax = max3(beta);
-        if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
-            float q = fmax(0.05f, 1.0f - bmax);
-            if (sampler_get(smp, base + DIM_RR) < q) break;
-            beta /= 1.0f - q;
-        }
-        o = offset_ray_origin(sf.p, dot(wi_w, ng) > 0.0f ? ng : -ng, info->scene_center.w);
-        d = wi_w;
+        prev_n = pv.n;
+        o = o2;
+        d = d2;
     }
     *energy = sum;
     return direct;

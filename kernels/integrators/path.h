@@ -11,6 +11,108 @@
 #include "sampler.h"
 #include "scene.h"
 
+/* The steps of pt's walk at one vertex, shared by trace_path and the ERPT
+ * seeds (lens.h), which split the same estimator into its paths. */
+
+/* MIS weight of the environment reached by a ray from a vertex of frame normal prev_n. */
+#ifdef HAS_ENV_LIGHT
+static inline float pt_env_weight(const Scene* s, const __global Light* env, float3 d, int prev_delta, float prev_pdf,
+                                  float3 prev_n) {
+    return prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d, prev_n));
+}
+#endif
+
+/* MIS weight of emission found by the BSDF-sampled ray from prev_p (against NEE's pick of the same point). */
+static inline float pt_emission_weight(const Scene* s, const Surface* sf, int prev_delta, float prev_pdf, float3 prev_p) {
+#ifdef HAS_AREA_LIGHTS
+    if (!prev_delta && sf->emitter >= 0) return power_heuristic(prev_pdf, light_pdf_area(s, sf->emitter, prev_p, sf->p));
+#endif
+    return 1.0f;
+}
+
+/* A vertex's shading frame as pt uses it: opaque and thin surfaces face wo. */
+typedef struct {
+    BsdfParams bp;
+    float3 n, ng, t, b;  /* frame normal, geometric normal on its side, tangents */
+    float3 wo, wo_w;     /* toward the previous vertex, local and world */
+} PtVertex;
+
+static inline PtVertex pt_vertex(const Scene* s, const Surface* sf, float3 wo_w) {
+    PtVertex v;
+    v.bp = material_params(s, sf);
+    v.n = sf->ns;
+    v.ng = sf->ng;
+    if (!bsdf_is_solid(&v.bp) && dot(wo_w, v.ng) < 0.0f) { v.n = -v.n; v.ng = -v.ng; }
+    make_frame(v.n, &v.t, &v.b);
+    v.wo_w = wo_w;
+    v.wo = to_local(wo_w, v.t, v.b, v.n);
+    return v;
+}
+
+/* Next-event estimation at vertex v of surface point p from the bounce's numbers at `base`:
+ * the MIS-weighted factor f L |cos| w / pdf the path's throughput multiplies (0 if none),
+ * with the light sample and the BSDF value f. */
+static inline float3 pt_nee(const Scene* s, Sampler* smp, int base, float3 p, const PtVertex* v, LightSample* ls,
+                            float3* f_out, uint* rays) {
+    float3 zero = (float3)(0.0f);
+    const __global SceneInfo* info = s->info;
+    if (!sample_light(s, p, v->n, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
+                      sampler_get(smp, base + DIM_LIGHT_V), ls))
+        return zero;
+    float3 wi = to_local(ls->wi, v->t, v->b, v->n);
+    float3 f = bsdf_eval(&v->bp, v->wo, wi);
+    /* Reject shading-normal leaks: wi must be on the side the lobe claims. */
+    float side = dot(ls->wi, v->ng) * dot(v->wo_w, v->ng);
+    int ok = wi.z * v->wo.z > 0.0f ? side > 0.0f : side < 0.0f;
+    if (!(f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) || !ok) return zero;
+    float3 po = offset_ray_origin(p, dot(ls->wi, v->ng) > 0.0f ? v->ng : -v->ng, info->scene_center.w);
+    float tmax = ls->dist;
+    float3 dir = ls->wi;
+    if (!ls->is_delta && !ls->at_infinity) {  /* an area light: offset its end too */
+        /* Both ends offset off their surfaces; the light point toward its emitting side. */
+        float3 q = offset_ray_origin(ls->lp, ls->ln, info->scene_center.w) - po;
+        tmax = length(q);
+        dir = q / tmax;
+    }
+    ++*rays;
+    if (scene_occluded(s, po, dir, tmax)) return zero;
+    float w = ls->is_delta ? 1.0f : power_heuristic(ls->pdf, bsdf_pdf(&v->bp, v->wo, wi));
+    *f_out = f;
+    return f * ls->L * (fabs(wi.z) * w / ls->pdf);
+}
+
+/* BSDF sampling and Russian roulette at vertex v (depth `depth`, numbers at
+ * `base`): updates the throughput and the ray (o, d) and the MIS state of the
+ * next hit; *bs is the sample. Returns 0 if the path ends here. */
+static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v,
+                              float3* beta, BsdfSample* bs, float3* o, float3* d) {
+    const __global SceneInfo* info = s->info;
+    *bs = bsdf_sample(&v->bp, v->wo, sampler_get(smp, base + DIM_LOBE), sampler_get(smp, base + DIM_BSDF_U),
+                      sampler_get(smp, base + DIM_BSDF_V));
+    if (!bs->valid) return 0;
+    float3 wi_w = from_local(bs->wi, v->t, v->b, v->n);
+    /* Reflection must leave on wo's geometric side, transmission on the other. */
+    int reflect = bs->wi.z * v->wo.z > 0.0f;
+    float side = dot(wi_w, v->ng) * dot(v->wo_w, v->ng);
+    if (reflect ? side <= 0.0f : side >= 0.0f) return 0;
+    *beta *= bs->weight;
+    if (!(max3(*beta) > 0.0f) || !isfinite(max3(*beta))) return 0;
+    /* Russian roulette on the throughput, only while it is below one (pbrt-v3
+     * §14.5.1): rouletting a throughput of one or more with the 5% floor would
+     * let the compensated weights grow geometrically on high-albedo paths
+     * (unbiased, but so heavy-tailed that an albedo-0.99 furnace came out 15%
+     * low at 16k samples). */
+    float bmax = max3(*beta);
+    if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
+        float q = fmax(0.05f, 1.0f - bmax);
+        if (sampler_get(smp, base + DIM_RR) < q) return 0;
+        *beta /= 1.0f - q;
+    }
+    *o = offset_ray_origin(p, dot(wi_w, v->ng) > 0.0f ? v->ng : -v->ng, info->scene_center.w);
+    *d = wi_w;
+    return 1;
+}
+
 /* Radiance estimate C(u) for the camera ray through film position (fx, fy);
  * adds the number of rays cast to *rays. */
 static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy, uint* rays) {
@@ -31,96 +133,29 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
             /* The ray leaves the scene: the environment, weighted against NEE's
              * pick of the same direction unless the ray came from a delta lobe. */
             const __global Light* env = scene_env(s);
-            if (env) {
-                float w = prev_delta ? 1.0f : power_heuristic(prev_pdf, env->pmf * env_pdf(env, s->env, d, prev_n));
-                L += beta * env_radiance(env, s->env, d) * w;
-            }
+            if (env) L += beta * env_radiance(env, s->env, d) * pt_env_weight(s, env, d, prev_delta, prev_pdf, prev_n);
 #endif
             break;
         }
         Surface sf = surface_at(s, &hit, o, d);
         int base = CAMERA_DIMS + depth * PATH_DIMS;
         float3 wo_w = -d;
-
         /* Emission found by the BSDF-sampled ray; emitters are one-sided (the
          * side their normals face), matching sample_light. */
         float3 le = material_emission(s, &sf);
-        if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
-            float w = 1.0f;
-#ifdef HAS_AREA_LIGHTS
-            if (!prev_delta && sf.emitter >= 0) {
-                float pl = light_pdf_area(s, sf.emitter, prev_p, sf.p);
-                w = power_heuristic(prev_pdf, pl);
-            }
-#endif
-            L += beta * le * w;
-        }
+        if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f)
+            L += beta * le * pt_emission_weight(s, &sf, prev_delta, prev_pdf, prev_p);
         if (depth >= info->max_depth) break;
-
-        BsdfParams bp = material_params(s, &sf);
-        /* Opaque and thin surfaces are two-sided: face the frame toward wo. */
-        float3 n = sf.ns, ng = sf.ng;
-        if (!bsdf_is_solid(&bp) && dot(wo_w, ng) < 0.0f) { n = -n; ng = -ng; }
-        float3 t, b;
-        make_frame(n, &t, &b);
-        float3 wo = to_local(wo_w, t, b, n);
-
-        /* Next-event estimation. */
+        PtVertex v = pt_vertex(s, &sf, wo_w);
         LightSample ls;
-        if (sample_light(s, sf.p, n, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
-                         sampler_get(smp, base + DIM_LIGHT_V), &ls)) {
-            float3 wi = to_local(ls.wi, t, b, n);
-            float3 f = bsdf_eval(&bp, wo, wi);
-            /* Reject shading-normal leaks: wi must be on the side the lobe claims. */
-            float side = dot(ls.wi, ng) * dot(wo_w, ng);
-            int ok = wi.z * wo.z > 0.0f ? side > 0.0f : side < 0.0f;
-            if ((f.x > 0.0f || f.y > 0.0f || f.z > 0.0f) && ok) {
-                float3 po = offset_ray_origin(sf.p, dot(ls.wi, ng) > 0.0f ? ng : -ng, info->scene_center.w);
-                float tmax = ls.dist;
-                float3 dir = ls.wi;
-                if (!ls.is_delta && !ls.at_infinity) {  /* an area light: offset its end too */
-                    /* Both ends offset off their surfaces; the light point toward its emitting side. */
-                    float3 v = offset_ray_origin(ls.lp, ls.ln, info->scene_center.w) - po;
-                    tmax = length(v);
-                    dir = v / tmax;
-                }
-                ++*rays;
-                if (!scene_occluded(s, po, dir, tmax)) {
-                    float w = ls.is_delta ? 1.0f : power_heuristic(ls.pdf, bsdf_pdf(&bp, wo, wi));
-                    L += beta * f * ls.L * (fabs(wi.z) * w / ls.pdf);
-                }
-            }
-        }
-
-        /* BSDF sampling. */
-        BsdfSample bs = bsdf_sample(&bp, wo, sampler_get(smp, base + DIM_LOBE), sampler_get(smp, base + DIM_BSDF_U),
-                                    sampler_get(smp, base + DIM_BSDF_V));
-        if (!bs.valid) break;
-        float3 wi_w = from_local(bs.wi, t, b, n);
-        /* Reflection must leave on wo's geometric side, transmission on the other. */
-        int reflect = bs.wi.z * wo.z > 0.0f;
-        float side = dot(wi_w, ng) * dot(wo_w, ng);
-        if (reflect ? side <= 0.0f : side >= 0.0f) break;
-        beta *= bs.weight;
-        if (!(max3(beta) > 0.0f) || !isfinite(max3(beta))) break;
+        float3 f;
+        L += beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
+        BsdfSample bs;
+        if (!pt_continue(s, smp, base, depth, sf.p, &v, &beta, &bs, &o, &d)) break;
         prev_pdf = bs.pdf;
         prev_delta = bs.is_delta;
         prev_p = sf.p;
-        prev_n = n;
-
-        /* Russian roulette on the throughput, only while it is below one (pbrt-v3
-         * §14.5.1): rouletting a throughput of one or more with the 5% floor would
-         * let the compensated weights grow geometrically on high-albedo paths
-         * (unbiased, but so heavy-tailed that an albedo-0.99 furnace came out 15%
-         * low at 16k samples). */
-        float bmax = max3(beta);
-        if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
-            float q = fmax(0.05f, 1.0f - bmax);
-            if (sampler_get(smp, base + DIM_RR) < q) break;
-            beta /= 1.0f - q;
-        }
-        o = offset_ray_origin(sf.p, dot(wi_w, ng) > 0.0f ? ng : -ng, info->scene_center.w);
-        d = wi_w;
+        prev_n = v.n;
     }
     return L;
 }
