@@ -43,6 +43,30 @@ static inline int ps_kind(const PathState* x) { return as_int(x->u.w) & 15; }
 static inline int ps_m(const PathState* x) { return (as_int(x->u.w) >> 4) & 15; }
 static inline int ps_lobes(const PathState* x) { return as_int(x->u.w) >> 8; }
 
+/* One retraced specular vertex v (the same delta lobe as the recorded path's,
+ * bsdf_delta): its throughput in the radiance convention, the ray leaving
+ * it, and the local directions for callers that transport importance;
+ * 0 if v has no such lobe or the lobe leaves on the wrong geometric side. */
+static inline float3 ps_specular_step(const Scene* s, const BdVertex* v, int transmit, float3* o, float3* d,
+                                      float3* wo_local, float3* wi_local) {
+    float3 zero = (float3)(0.0f);
+    if (!v->bp.delta) return zero;
+    float3 t, b;
+    make_frame(v->ns, &t, &b);
+    float3 wo = to_local(v->wo, t, b, v->ns), wi;
+    float3 rho = bsdf_delta(&v->bp, wo, transmit, &wi);
+    if (!bd_nonzero(rho)) return zero;
+    float3 wiw = from_local(wi, t, b, v->ns);
+    int reflect = wi.z * wo.z > 0.0f;
+    float side = dot(wiw, v->ng) * dot(v->wo, v->ng);
+    if (reflect ? side <= 0.0f : side >= 0.0f) return zero;
+    *o = offset_ray_origin(v->p, dot(wiw, v->ng) > 0.0f ? v->ng : -v->ng, s->info->scene_center.w);
+    *d = wiw;
+    *wo_local = wo;
+    *wi_local = wi;
+    return rho;
+}
+
 /* f of the path through film point (fx, fy) with x's camera-side structure
  * (kind, specular lobes, anchor or light end), the suffix left out; 0 if
  * that path does not exist (leaves the film, misses, meets another kind of
@@ -52,7 +76,6 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
     Camera c = s->info->camera;
     if (!(fx >= 0.0f && fx < (float)c.width && fy >= 0.0f && fy < (float)c.height)) return zero;
     int kind = ps_kind(x), m = ps_m(x), lobes = ps_lobes(x);
-    float r = s->info->scene_center.w;
     float3 o;
     float3 d = camera_ray(c, fx, fy, &o);
     float3 thr = (float3)(1.0f);
@@ -71,10 +94,14 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
             if (kind == PS_EMITTER) return x->suffix.w != 0.0f ? zero : thr * v.le;
             float3 w;
             float d2 = 1.0f;
-            float3 end;  /* the fixed vertex's factor: light emission and cosine, or f_s(x_{m+2}) and cosine */
+            float3 end;      /* the fixed vertex's factor: light emission and cosine, or f_s(x_{m+2}) and cosine */
+            float3 q, qn;    /* the fixed vertex and its normal, for the shadow ray (unused at infinity) */
+            int at_inf = kind == PS_LIGHT && x->suffix.w != 0.0f;
             if (kind == PS_LIGHT) {
+                q = x->lp.xyz;
+                qn = x->ln.xyz;
                 const __global Light* l = s->lights + as_int(x->f.w);
-                if (x->suffix.w != 0.0f) {
+                if (at_inf) {
                     w = x->lp.xyz;
                     end = x->le.xyz;
                 } else {
@@ -97,6 +124,8 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
                 }
             } else {
                 BdVertex a = bd_unpack(x->anchor);
+                q = a.p;
+                qn = a.ng;
                 float3 v2 = a.p - v.p;
                 d2 = dot(v2, v2);
                 if (!(d2 > 0.0f)) return zero;
@@ -109,29 +138,14 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
             float3 fy = bd_eval(&v, v.wo, w, &pf, &pr);
             if (!bd_nonzero(fy)) return zero;
             float3 val = thr * fy * end * (fabs(dot(v.ns, w)) / d2);
-            int vis;
-            if (kind == PS_LIGHT && x->suffix.w != 0.0f) vis = bd_visible_inf(s, v.p, v.ng, w, rays);
-            else if (kind == PS_LIGHT) vis = bd_visible(s, v.p, v.ng, x->lp.xyz, x->ln.xyz, rays);
-            else {
-                BdVertex a = bd_unpack(x->anchor);
-                vis = bd_visible(s, v.p, v.ng, a.p, a.ng, rays);
-            }
+            int vis = at_inf ? bd_visible_inf(s, v.p, v.ng, w, rays) : bd_visible(s, v.p, v.ng, q, qn, rays);
             return vis ? val : zero;
         }
         /* A leading specular vertex: the same delta lobe as x's. */
-        if (!v.bp.delta) return zero;
-        float3 t, b;
-        make_frame(v.ns, &t, &b);
-        float3 wo = to_local(v.wo, t, b, v.ns), wi;
-        float3 rho = bsdf_delta(&v.bp, wo, (lobes >> i) & 1, &wi);
+        float3 wo, wi;
+        float3 rho = ps_specular_step(s, &v, (lobes >> i) & 1, &o, &d, &wo, &wi);
         if (!bd_nonzero(rho)) return zero;
-        float3 wiw = from_local(wi, t, b, v.ns);
-        int reflect = wi.z * wo.z > 0.0f;
-        float side = dot(wiw, v.ng) * dot(v.wo, v.ng);
-        if (reflect ? side <= 0.0f : side >= 0.0f) return zero;
         thr *= rho;
-        o = offset_ray_origin(v.p, dot(wiw, v.ng) > 0.0f ? v.ng : -v.ng, r);
-        d = wiw;
     }
 }
 
@@ -177,27 +191,17 @@ static inline float3 caustic_eval(const Scene* s, const PathState* x, float3 w, 
             v.beta = thr;
             return bd_to_camera(s, &v, 0, fx, fy, rays);
         }
-        if (!v.bp.delta) return zero;
         /* From the light the last specular vertex comes first; lobes are in camera order. */
-        int lobe = (lobes >> (m - 1 - i)) & 1;
-        float3 t, b;
-        make_frame(v.ns, &t, &b);
-        float3 wo = to_local(v.wo, t, b, v.ns), wi;
-        float3 rho = bsdf_delta(&v.bp, wo, lobe, &wi);
+        float3 wo, wi;
+        float3 rho = ps_specular_step(s, &v, (lobes >> (m - 1 - i)) & 1, &o, &d, &wo, &wi);
         if (!bd_nonzero(rho)) return zero;
-        float3 wiw = from_local(wi, t, b, v.ns);
-        int reflect = wi.z * wo.z > 0.0f;
-        float side = dot(wiw, v.ng) * dot(v.wo, v.ng);
-        if (reflect ? side <= 0.0f : side >= 0.0f) return zero;
-        if (!reflect && bsdf_is_solid(&v.bp)) {  /* importance: no radiance scale (as bd_scatter) */
+        if (wi.z * wo.z <= 0.0f && bsdf_is_solid(&v.bp)) {  /* importance: no radiance scale (as bd_scatter) */
             float eta = wo.z > 0.0f ? v.bp.ior : 1.0f / v.bp.ior;
             rho *= eta * eta;
         }
         float cs = fabs(wi.z);
-        rho *= cs > 0.0f ? bd_light_cos(&v, wiw) / cs : 0.0f;
+        rho *= cs > 0.0f ? bd_light_cos(&v, d) / cs : 0.0f;
         thr *= rho;
-        o = offset_ray_origin(v.p, dot(wiw, v.ng) > 0.0f ? v.ng : -v.ng, r);
-        d = wiw;
     }
     return zero;
 }
@@ -208,6 +212,15 @@ static inline float3 ps_eval_self(const Scene* s, const PathState* x, float* fx,
     *fx = x->u.x;
     *fy = x->u.y;
     return lens_eval(s, x, x->u.x, x->u.y, rays) * x->suffix.xyz;
+}
+
+/* The fixed vertex of a path as the state keeps it: surface point p with its
+ * normals and BSDF, wo its direction toward the next vertex (light side). */
+static inline LightVertex ps_anchor(float3 p, float3 ng, float3 ns, float3 wo, const BsdfParams* bp) {
+    BdVertex a;
+    a.p = p; a.ng = ng; a.ns = ns; a.wo = wo; a.beta = (float3)(0.0f);
+    a.dvcm = a.dvc = 0.0f; a.bp = *bp; a.flags = 0; a.spec = 0;
+    return bd_pack(&a);
 }
 
 /* Weighted reservoir of one candidate path (energy e): kept with probability e / (sum so far). */
@@ -225,14 +238,8 @@ static inline int ps_reservoir(float* sum, float e, float u) {
 static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy, PathState* x, float* energy,
                                uint* rays) {
     const __global SceneInfo* info = s->info;
-    float3 o;
-    float3 d = camera_ray(info->camera, fx, fy, &o);
+    PtWalk w = pt_start(s, fx, fy);
     float3 direct = (float3)(0.0f);
-    float3 beta = (float3)(1.0f);
-    float prev_pdf = 0.0f;
-    int prev_delta = 1;
-    float3 prev_p = o;
-    float3 prev_n = (float3)(0.0f, 0.0f, 1.0f);
     float sum = 0.0f;
     int lead = 0, lobes = 0;     /* leading delta bounces (while all bounces so far were delta) and their lobes */
     int post = 0, plobes = 0;    /* delta bounces right after a non-specular x1 (caustic paths E D S+ L) */
@@ -250,22 +257,23 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
         ++*rays;
         /* z_{depth+1}: index i = depth + 1; x_{m+1} is z_{lead+1} once a non-delta bounce happened. */
         int i = depth + 1;
-        if (!scene_intersect(s, o, d, INFINITY, &hit)) {
+        if (!scene_intersect(s, w.o, w.d, INFINITY, &hit)) {
 #ifdef HAS_ENV_LIGHT
             const __global Light* env = scene_env(s);
             if (env) {
-                float3 c = beta * env_radiance(env, s->env, d) * pt_env_weight(s, env, d, prev_delta, prev_pdf, prev_n);
+                float3 le = env_radiance(env, s->env, w.d);
+                float3 c = w.beta * le * pt_env_weight(s, env, w.d, w.prev_delta, w.prev_pdf, w.prev_n);
                 /* The sky as the end: reached from x_{m+1} (a light at infinity) or past the anchor. */
                 int ok = movable && (all_delta ? lead <= PS_MAX_SPEC : 1);
                 if (ok && bd_nonzero(c)) {
                     PathState y;
                     int kind = all_delta ? PS_EMITTER : (have_anchor ? PS_ANCHOR : PS_LIGHT);
                     y.u = (float4)(fx, fy, 0.0f, as_float(kind | lead << 4 | lobes << 8));
-                    y.f = (float4)(c, as_float(env ? (int)(env - s->lights) : 0));
-                    y.suffix = (float4)(have_anchor ? suf * env_radiance(env, s->env, d) : (float3)(1.0f), 1.0f);
-                    y.lp = (float4)(d, 0.0f);
+                    y.f = (float4)(c, as_float((int)(env - s->lights)));
+                    y.suffix = (float4)(have_anchor ? suf * le : (float3)(1.0f), 1.0f);
+                    y.lp = (float4)(w.d, 0.0f);
                     y.ln = (float4)(0.0f);
-                    y.le = (float4)(env_radiance(env, s->env, d), 0.0f);
+                    y.le = (float4)(le, 0.0f);
                     if (have_anchor) y.anchor = anchor;
                     if (kind == PS_ANCHOR) y.suffix.w = 0.0f;
                     if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
@@ -276,13 +284,13 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
 #endif
             break;
         }
-        Surface sf = surface_at(s, &hit, o, d);
+        Surface sf = surface_at(s, &hit, w.o, w.d);
         int base = CAMERA_DIMS + depth * PATH_DIMS;
-        float3 wo_w = -d;
+        float3 wo_w = -w.d;
 
         float3 le = material_emission(s, &sf);
         if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
-            float3 c = beta * le * pt_emission_weight(s, &sf, prev_delta, prev_pdf, prev_p);
+            float3 c = w.beta * le * pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
             /* Kinds: all bounces delta -> the emitter is x_{m+1}; the emitter is
              * x_{m+2} (lead + 2 == i) -> a light point; further -> past the anchor. */
             int kind = all_delta ? PS_EMITTER : (lead + 2 == i ? PS_LIGHT : PS_ANCHOR);
@@ -298,12 +306,9 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
                 y.lp = (float4)(sf.p, 0.0f);
                 y.ln = (float4)(sf.ng, 0.0f);
                 y.le = (float4)(le, 0.0f);
-                BdVertex a;
-                a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = wo_w; a.beta = (float3)(0.0f);
-                a.dvcm = a.dvc = 0.0f; a.flags = 0; a.spec = 0;
-                a.bp.base = (float3)(0.0f); a.bp.spec_color = (float3)(0.0f); a.bp.metallic = 0.0f; a.bp.alpha = 1.0f;
-                a.bp.specular = 0.0f; a.bp.ior = 1.5f; a.bp.transmission = 0.0f; a.bp.thin = 0; a.bp.delta = 0;
-                y.anchor = bd_pack(&a);
+                /* The light point keeps only its place, normal and the direction w (no BSDF). */
+                BsdfParams none = {(float3)(0.0f), (float3)(0.0f), 0.0f, 1.0f, 0.0f, 1.5f, 0.0f, 0, 0};
+                y.anchor = ps_anchor(sf.p, sf.ng, sf.ns, wo_w, &none);
                 if (ps_reservoir(&sum, luminance(c), sampler_get(smp, rbase + cand++))) *x = y;
                 ok = -1;
             }
@@ -330,7 +335,7 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
         float3 f;
         float3 cn = pt_nee(s, smp, base, sf.p, &pv, &ls, &f, rays);
         if (bd_nonzero(cn)) {
-            float3 c = beta * cn;
+            float3 c = w.beta * cn;
             /* This vertex is x_{m+1} (all delta so far: the light is x_{m+2}), the
              * anchor (lead + 2 == i: the light is past it), or past the anchor. */
             int kind = all_delta ? PS_LIGHT : PS_ANCHOR;
@@ -350,10 +355,7 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
                     y.suffix = (float4)((float3)(1.0f), ls.at_infinity ? 1.0f : 0.0f);
                 } else if (lead + 2 == i) {
                     /* NEE from the anchor itself: it is this vertex, its next vertex the light point */
-                    BdVertex a;
-                    a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = ls.wi; a.beta = (float3)(0.0f);
-                    a.dvcm = a.dvc = 0.0f; a.bp = pv.bp; a.flags = 0; a.spec = 0;
-                    y.anchor = bd_pack(&a);
+                    y.anchor = ps_anchor(sf.p, sf.ng, sf.ns, ls.wi, &pv.bp);
                     y.suffix = (float4)(ls.L, 0.0f);
                 } else {
                     y.anchor = anchor;
@@ -366,9 +368,8 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
         }
 
         BsdfSample bs;
-        float3 o2 = o, d2 = d;
-        if (!pt_continue(s, smp, base, depth, sf.p, &pv, &beta, &bs, &o2, &d2)) break;
-        float3 wi_w = d2;
+        if (!pt_continue(s, smp, base, depth, sf.p, &pv, &w, &bs)) break;
+        float3 wi_w = w.d;
         int reflect = bs.wi.z * pv.wo.z > 0.0f;
         /* Path structure: leading delta bounces, the anchor (the vertex after x_{m+1}), the suffix. */
         if (!all_delta) {
@@ -389,22 +390,13 @@ static inline float3 lens_seed(const Scene* s, Sampler* smp, float fx, float fy,
             }
         } else if (!have_anchor) {
             /* this vertex is x_{m+2}: the anchor, facing its next vertex */
-            BdVertex a;
-            a.p = sf.p; a.ng = sf.ng; a.ns = sf.ns; a.wo = wi_w; a.beta = (float3)(0.0f);
-            a.dvcm = a.dvc = 0.0f; a.bp = pv.bp; a.flags = 0; a.spec = 0;
-            anchor = bd_pack(&a);
+            anchor = ps_anchor(sf.p, sf.ng, sf.ns, wi_w, &pv.bp);
             have_anchor = 1;
             if (bs.is_delta) movable = 0;
         } else {
             suf *= bs.weight;
         }
         if (all_delta && lead > PS_MAX_SPEC) movable = 0;
-        prev_pdf = bs.pdf;
-        prev_delta = bs.is_delta;
-        prev_p = sf.p;
-        prev_n = pv.n;
-        o = o2;
-        d = d2;
     }
     *energy = sum;
     return direct;

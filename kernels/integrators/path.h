@@ -81,11 +81,32 @@ static inline float3 pt_nee(const Scene* s, Sampler* smp, int base, float3 p, co
     return f * ls->L * (fabs(wi.z) * w / ls->pdf);
 }
 
-/* BSDF sampling and Russian roulette at vertex v (depth `depth`, numbers at
- * `base`): updates the throughput and the ray (o, d) and the MIS state of the
- * next hit; *bs is the sample. Returns 0 if the path ends here. */
+/* The walk between vertices: the ray, the throughput, and what MIS needs of
+ * the vertex the ray left (its BSDF pdf, whether it was a delta lobe, its
+ * point and frame normal). */
+typedef struct {
+    float3 o, d, beta;
+    float prev_pdf;
+    int prev_delta;
+    float3 prev_p, prev_n;
+} PtWalk;
+
+static inline PtWalk pt_start(const Scene* s, float fx, float fy) {
+    PtWalk w;
+    w.d = camera_ray(s->info->camera, fx, fy, &w.o);
+    w.beta = (float3)(1.0f);
+    w.prev_pdf = 0.0f;
+    w.prev_delta = 1;
+    w.prev_p = w.o;
+    w.prev_n = (float3)(0.0f, 0.0f, 1.0f);  /* read only after a surface */
+    return w;
+}
+
+/* BSDF sampling and Russian roulette at vertex v of surface point p (depth
+ * `depth`, numbers at `base`): moves the walk on to the next ray; *bs is the
+ * sample. Returns 0 if the path ends here. */
 static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v,
-                              float3* beta, BsdfSample* bs, float3* o, float3* d) {
+                              PtWalk* w, BsdfSample* bs) {
     const __global SceneInfo* info = s->info;
     *bs = bsdf_sample(&v->bp, v->wo, sampler_get(smp, base + DIM_LOBE), sampler_get(smp, base + DIM_BSDF_U),
                       sampler_get(smp, base + DIM_BSDF_V));
@@ -95,21 +116,25 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
     int reflect = bs->wi.z * v->wo.z > 0.0f;
     float side = dot(wi_w, v->ng) * dot(v->wo_w, v->ng);
     if (reflect ? side <= 0.0f : side >= 0.0f) return 0;
-    *beta *= bs->weight;
-    if (!(max3(*beta) > 0.0f) || !isfinite(max3(*beta))) return 0;
+    w->beta *= bs->weight;
+    if (!(max3(w->beta) > 0.0f) || !isfinite(max3(w->beta))) return 0;
     /* Russian roulette on the throughput, only while it is below one (pbrt-v3
      * §14.5.1): rouletting a throughput of one or more with the 5% floor would
      * let the compensated weights grow geometrically on high-albedo paths
      * (unbiased, but so heavy-tailed that an albedo-0.99 furnace came out 15%
      * low at 16k samples). */
-    float bmax = max3(*beta);
+    float bmax = max3(w->beta);
     if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
         float q = fmax(0.05f, 1.0f - bmax);
         if (sampler_get(smp, base + DIM_RR) < q) return 0;
-        *beta /= 1.0f - q;
+        w->beta /= 1.0f - q;
     }
-    *o = offset_ray_origin(p, dot(wi_w, v->ng) > 0.0f ? v->ng : -v->ng, info->scene_center.w);
-    *d = wi_w;
+    w->o = offset_ray_origin(p, dot(wi_w, v->ng) > 0.0f ? v->ng : -v->ng, info->scene_center.w);
+    w->d = wi_w;
+    w->prev_pdf = bs->pdf;
+    w->prev_delta = bs->is_delta;
+    w->prev_p = p;
+    w->prev_n = v->n;
     return 1;
 }
 
@@ -117,45 +142,35 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
  * adds the number of rays cast to *rays. */
 static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy, uint* rays) {
     const __global SceneInfo* info = s->info;
-    float3 o;
-    float3 d = camera_ray(info->camera, fx, fy, &o);
+    PtWalk w = pt_start(s, fx, fy);
     float3 L = (float3)(0.0f);
-    float3 beta = (float3)(1.0f);
-    float prev_pdf = 0.0f;
-    int prev_delta = 1;
-    float3 prev_p = o;
-    float3 prev_n = (float3)(0.0f, 0.0f, 1.0f);  /* frame normal at prev_p (read only after a surface) */
     for (int depth = 0;; ++depth) {
         Hit hit;
         ++*rays;
-        if (!scene_intersect(s, o, d, INFINITY, &hit)) {
+        if (!scene_intersect(s, w.o, w.d, INFINITY, &hit)) {
 #ifdef HAS_ENV_LIGHT
             /* The ray leaves the scene: the environment, weighted against NEE's
              * pick of the same direction unless the ray came from a delta lobe. */
             const __global Light* env = scene_env(s);
-            if (env) L += beta * env_radiance(env, s->env, d) * pt_env_weight(s, env, d, prev_delta, prev_pdf, prev_n);
+            if (env) L += w.beta * env_radiance(env, s->env, w.d) * pt_env_weight(s, env, w.d, w.prev_delta, w.prev_pdf, w.prev_n);
 #endif
             break;
         }
-        Surface sf = surface_at(s, &hit, o, d);
+        Surface sf = surface_at(s, &hit, w.o, w.d);
         int base = CAMERA_DIMS + depth * PATH_DIMS;
-        float3 wo_w = -d;
+        float3 wo_w = -w.d;
         /* Emission found by the BSDF-sampled ray; emitters are one-sided (the
          * side their normals face), matching sample_light. */
         float3 le = material_emission(s, &sf);
         if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f)
-            L += beta * le * pt_emission_weight(s, &sf, prev_delta, prev_pdf, prev_p);
+            L += w.beta * le * pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
         if (depth >= info->max_depth) break;
         PtVertex v = pt_vertex(s, &sf, wo_w);
         LightSample ls;
         float3 f;
-        L += beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
+        L += w.beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
         BsdfSample bs;
-        if (!pt_continue(s, smp, base, depth, sf.p, &v, &beta, &bs, &o, &d)) break;
-        prev_pdf = bs.pdf;
-        prev_delta = bs.is_delta;
-        prev_p = sf.p;
-        prev_n = v.n;
+        if (!pt_continue(s, smp, base, depth, sf.p, &v, &w, &bs)) break;
     }
     return L;
 }
