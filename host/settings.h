@@ -43,8 +43,10 @@ struct RenderSettings {
     std::string small_steps;           // Gaussian small-step standard deviations ("": 1/1024,1/128,1/16 / 1/1024,1/128)
     std::string film_steps;            // film-step standard deviations in pixels ("": 2,8, each at most
                                        // an eighth of the image width; "none": no film steps)
-    int chain_length = 0;              // pmc, erpt: mutations per chain (L; 0: pmc 256, erpt 64)
-    int seeds_per_chain = 0;           // pmc, erpt: seed paths per generation per chain started (0: pmc 256, erpt 4)
+    int chain_length = 0;              // pmc, erpt, mlt: mutations per chain (L; 0: pmc 256, erpt 64, mlt 256)
+    int seeds_per_chain = 0;           // pmc, erpt, mlt: seed paths per generation per chain started (0: 256, 4, 16)
+    double lens_share = 0.5;           // mlt: probability of a lens perturbation for a path it can move (the rest:
+                                       // bidirectional mutations; 1: lens perturbations alone, other paths stay)
     double energy_quantum = 0;         // PMC: e_d (0: total seed energy / chains per generation)
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
     double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)

@@ -109,7 +109,7 @@ namespace {
 // (area 1e4 far overhead, radiance 1e-4) in one scene: radiances 1e12 apart.
 // Every integrator gives a finite image whose mean agrees with the path
 // tracer's at a larger budget within 5% (observed: pt +0.9%, pssmlt -0.1%,
-// pmc +2.1% at 512 evaluations per pixel).
+// pmc +2.1% at 512 evaluations per pixel; erpt +1.1%; mlt -0.7% at 4096).
 TEST(Degenerate, TinyBrightAndHugeDimLights) {
     mlt_test::ensure_tmp_dir();
     MiniGltf g;
@@ -132,9 +132,11 @@ TEST(Degenerate, TinyBrightAndHugeDimLights) {
     ASSERT_TRUE(mlt_test::all_finite(ref));
     double ref_lum = mlt_test::mean_luminance(ref);
     ASSERT_GT(ref_lum, 0);
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
         st.integrator = integ;
-        st.spp = 512;
+        // mlt's b comes from its seeds alone (one bidirectional candidate per pixel per 16 mutations): at 512
+        // its mean spreads by about 5% here (seed 3: -6.0%); at 4096, seeds 3-6: -0.7%, -0.1%, -0.5%, +0.5%.
+        st.spp = std::string(integ) == "mlt" ? 4096 : 512;
         st.seed = 3;
         auto img = mlt_test::render_image(ls, st);
         EXPECT_TRUE(mlt_test::all_finite(img)) << integ;
@@ -174,7 +176,7 @@ TEST(Degenerate, NearSpecularFloorEveryIntegrator) {
         auto ref = mlt_test::render_image(ls, st);
         ASSERT_TRUE(mlt_test::all_finite(ref)) << rough;
         double ref_lum = mlt_test::mean_luminance(ref);
-        for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc"}) {
+        for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
             st.integrator = integ;
             st.spp = 512;
             st.seed = 9;

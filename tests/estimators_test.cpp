@@ -100,7 +100,7 @@ TEST(Estimators, GaussianFilterBorderEqualsInterior) {
     RenderSettings st;
     st.filter = "gaussian";
     st.max_depth = 4;
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
         st.integrator = integ;
         st.spp = std::string(integ) == "pt" ? 4096 : 1024;
         auto img = mlt_test::render_image(ls, st);

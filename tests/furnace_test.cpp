@@ -1,6 +1,7 @@
 // White furnace: a closed box whose walls all emit L_e and reflect with
 // Lambertian albedo rho has radiance L_e / (1 - rho) everywhere (the Neumann
 // series sum_k rho^k L_e), for any path length cut-off far beyond 1/(1-rho).
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
@@ -30,5 +31,17 @@ TEST(Furnace, Mmlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf
 // ERPT in path space: energy quanta and lens perturbations (erpt.cpp).
 TEST(Furnace, Erpt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "erpt"); }
 TEST(Furnace, ErptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "erpt"); }
+// Veach's MLT over whole paths (mlt.h): bidirectional seeds, both mutation
+// kinds, and the bidirectional mutation alone (lens share 0).
+TEST(Furnace, Mlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mlt"); }
+// mlt holds paths of 65 vertices at most: the Neumann series to rho^64 (0.1% short of 5).
+TEST(Furnace, MltHighAlbedo) {
+    mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0 * (1 - std::pow(0.9, 65)), 256, 64, "mlt");
+}
+TEST(Furnace, MltBidirectionalAlone) {
+    RenderSettings st;
+    st.lens_share = 0;
+    mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mlt", 0, st);
+}
 TEST(Furnace, BdptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "bdpt"); }
 TEST(Furnace, MmltHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "mmlt"); }

@@ -181,7 +181,7 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     std::vector<double> ref_blocks = cells_of(ref_img, w, h, BLOCK), var_blocks = ref_variance(ref_var_img, w, h, BLOCK);
     double ref_mean = mlt_test::mean_luminance(ref_img), ref_mean_var = 0;
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
         st.integrator = integ;
         Runs x = render_runs(ls, st, w, h);
         double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));

@@ -76,7 +76,7 @@ TEST_P(MpiFurnace, TwoRanksGiveTheFurnaceValue) {
     EXPECT_EQ(lines, 1u) << out;
 #endif
 }
-INSTANTIATE_TEST_SUITE_P(Integrators, MpiFurnace, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"));
+INSTANTIATE_TEST_SUITE_P(Integrators, MpiFurnace, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"));
 
 // At the same total samples, two ranks give the error one process gives:
 // relMSE against a 16384 spp reference of the 24x24 Cornell box, pt and

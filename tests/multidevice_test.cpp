@@ -140,6 +140,6 @@ TEST_P(Balance, SharesFollowThroughput) {
     EXPECT_NEAR(mean_slow, 2.0, 0.06);
     EXPECT_NEAR(mean_fast, 2.0, 0.06);
 }
-INSTANTIATE_TEST_SUITE_P(Integrators, Balance, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"));
+INSTANTIATE_TEST_SUITE_P(Integrators, Balance, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"));
 
 }  // namespace

@@ -200,6 +200,46 @@ double samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bool 
     return rs.samples / rs.seconds;
 }
 
+// mlt for `budget` seconds at lens share `lens`: mutations/s and the
+// proposals and acceptance of each kind (bidirectional, lens) from its stats.
+struct MltBench {
+    double mps = 0, proposed[2] = {0, 0}, acceptance[2] = {0, 0}, seconds = 0;
+    size_t bytes_per_chain = 0;
+};
+MltBench mlt_bench(Device& dev, const Scene& s, const FlatBvh& bvh, double budget, int max_depth, double lens) {
+    RenderSettings st;
+    st.integrator = "mlt";
+    st.max_depth = max_depth;
+    st.progress = false;
+    st.lens_share = lens;
+    RenderSettings warm = st;
+    warm.spp = 1;
+    RenderContext wctx{s, bvh, warm, {&dev}, {}};
+    Film wf(s.camera.width, s.camera.height);
+    render(wctx, wf);  // builds the program and runs PoCL's first-launch compile
+    st.time_limit = budget;
+    Film film(s.camera.width, s.camera.height);
+    RenderContext ctx{s, bvh, st, {&dev}, {}};
+    RenderStats rs = render(ctx, film);
+    if (!rs.error.empty()) throw DeviceError(rs.error, 0);
+    MltBench m;
+    const std::string& j = rs.extra_json;
+    auto num = [&](size_t from, const char* key) {
+        size_t at = j.find(key, from);
+        return at == std::string::npos ? 0.0 : std::atof(j.c_str() + j.find(':', at) + 1);
+    };
+    m.mps = num(0, "\"mutations_per_second\"");
+    m.bytes_per_chain = (size_t)num(0, "\"bytes_per_chain\"");
+    size_t at = j.find("\"kinds\"");
+    for (int k = 0; k < 2 && at != std::string::npos; ++k) {
+        at = j.find("{", at + 1);
+        m.proposed[k] = num(at, "\"proposed\"");
+        m.acceptance[k] = num(at, "\"acceptance\"");
+    }
+    m.seconds = rs.seconds;
+    return m;
+}
+
 struct ChainBench {
     int chains = 0;
     size_t bytes_per_chain = 0;
@@ -356,6 +396,25 @@ int run_bench(const BenchSettings& b) {
             double erpt = samples_per_second(dev, s, bvh, false, b.seconds, b.max_depth, &bs_er, "erpt");
             std::printf("erpt (lens perturbations) path evaluations/s: %.3g (seeds and perturbations); %zu bytes per chain\n",
                         erpt, sizeof(PathState));
+            double mlt_mps = 0, mlt_bidir_mps = 0, mlt_lens_mps = 0, mlt_acc[2] = {0, 0};
+            size_t mlt_bytes = 0;
+            bool has_sky = false;
+            for (const Light& l : s.lights) has_sky |= l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL;
+            if (!has_sky && b.max_depth <= 64) {
+                MltBench mix = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5);
+                MltBench bid = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.0);
+                mlt_mps = mix.mps;
+                mlt_bidir_mps = bid.mps;
+                mlt_lens_mps = mix.proposed[1] / std::max(1e-9, mix.seconds);
+                mlt_acc[0] = mix.acceptance[0];
+                mlt_acc[1] = mix.acceptance[1];
+                mlt_bytes = mix.bytes_per_chain;
+                std::printf("mlt mutations/s: %.3g (bidirectional and lens, half each where the lens can move the path: "
+                            "acceptance %.3f / %.3f); bidirectional alone %.3g; %zu bytes per chain\n",
+                            mlt_mps, mlt_acc[0], mlt_acc[1], mlt_bidir_mps, mlt_bytes);
+            } else {
+                std::printf("mlt: not run (the scene has a sky or distant light, or max depth > 64)\n");
+            }
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
                << ", \"load_s\": " << load_s << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "
                << bvh.nodes.size() << ", \"scene_device_bytes\": " << scene_bytes
@@ -364,6 +423,10 @@ int run_bench(const BenchSettings& b) {
                << ", \"pt_samples_per_s\": " << spec << ", \"pt_generic_samples_per_s\": " << gen
                << ", \"bdpt_samples_per_s\": " << bdpt << ", \"bdpt_bytes_per_sample\": " << bd_bytes
                << ", \"erpt_evaluations_per_s\": " << erpt << ", \"erpt_bytes_per_chain\": " << sizeof(PathState)
+               << ", \"mlt_mutations_per_s\": " << mlt_mps << ", \"mlt_bidirectional_alone_mutations_per_s\": "
+               << mlt_bidir_mps << ", \"mlt_lens_proposals_per_s\": " << mlt_lens_mps
+               << ", \"mlt_acceptance\": {\"bidirectional\": " << mlt_acc[0] << ", \"lens\": " << mlt_acc[1]
+               << "}, \"mlt_bytes_per_chain\": " << mlt_bytes
                << ", \"mmlt_mutations_per_s\": " << mm.fused_mps << ", \"mmlt_bytes_per_chain\": " << mm.bytes_per_chain
                << ", \"mmlt_stage_ms\": {\"mutate\": " << mm.stage_ms[0] << ", \"evaluate\": " << mm.stage_ms[1]
                << ", \"accept\": " << mm.stage_ms[2] << ", \"splat\": " << mm.stage_ms[3] << "}"

@@ -50,8 +50,9 @@ static const char* kUsage =
     "  --exposure EV         8-bit outputs: scale by 2^EV before the tone curve [0]\n"
     "  --tonemap NAME        8-bit outputs: clamp, aces (Narkowicz's fit) or agx [clamp]; linear outputs are untouched\n"
     "  --integrator NAME     pt (path tracer), bdpt (bidirectional path tracer), pssmlt (Kelemen PSSMLT),\n"
-    "                        mmlt (multiplexed MLT over bidirectional paths), pmc (PMC-ERPT) or erpt (ERPT in\n"
-    "                        path space: lens perturbations of pt seeds, Cline 2005) [pt]\n"
+    "                        mmlt (multiplexed MLT over bidirectional paths), pmc (PMC-ERPT), erpt (ERPT in\n"
+    "                        path space: lens perturbations of pt seeds, Cline 2005) or mlt (Veach's MLT: whole\n"
+    "                        paths under bidirectional mutations and lens perturbations; area and point lights) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
@@ -88,9 +89,11 @@ static const char* kUsage =
     "                        [pssmlt 1/1024,1/128,1/16; pmc 1/1024,1/128]\n"
     "  --film-steps LIST     film steps: standard deviations in pixels of a move of the image point alone,\n"
     "                        every later number kept, or none [2,8]\n"
-    "  --chain-length L      pmc, erpt: mutations per chain [pmc 256, erpt 64]\n"
-    "  --seeds-per-chain S   pmc, erpt: seed paths per generation per chain started [pmc 256, erpt 4]\n"
-    "  --energy-quantum E    pmc, erpt: energy per chain e_d [0: total seed energy / chains per generation]\n"
+    "  --chain-length L      pmc, erpt, mlt: mutations per chain [pmc 256, erpt 64, mlt 256]\n"
+    "  --seeds-per-chain S   pmc, erpt, mlt: seed paths per generation per chain started [pmc 256, erpt 4, mlt 16]\n"
+    "  --energy-quantum E    pmc, erpt, mlt: energy per chain e_d [0: total seed energy / chains per generation]\n"
+    "  --lens-share P        mlt: probability of a lens perturbation for a path it can move, else a bidirectional\n"
+    "                        mutation; 0: bidirectional mutations alone, 1: lens perturbations alone [0.5]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
     "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
@@ -212,6 +215,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--chain-length") st.chain_length = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);
+        else if (a == "--lens-share") st.lens_share = parse_number(a, next(), 0, 1);
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
         else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
@@ -263,8 +267,8 @@ static Prepared prepare(const RenderSettings& st) {
     check_display(st.display);
     if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
     if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
-        st.integrator != "pmc" && st.integrator != "erpt")
-        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc or erpt");
+        st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")
+        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt");
     LoadOptions lo;
     lo.camera_name = st.camera;
     lo.width = st.width;

@@ -69,5 +69,6 @@ std::vector<double> adapt_weights(const std::vector<double>& w, const std::vecto
 RenderStats render_pssmlt(RenderContext& ctx, Film& film);  // also --integrator mmlt
 RenderStats render_pmc(RenderContext& ctx, Film& film);
 RenderStats render_erpt(RenderContext& ctx, Film& film);  // path-space ERPT, lens perturbations (erpt.cpp)
+RenderStats render_mlt(RenderContext& ctx, Film& film);   // Veach MLT: bidirectional mutation, lens perturbation (erpt.cpp)
 
 }  // namespace mlt

@@ -9,6 +9,14 @@
 // e_d); each makes L perturbations depositing e_d / L after each. The energy
 // placed on paths has density F, every perturbation preserves F, so each
 // generation is an unbiased image, normalised like pt's by its samples per pixel.
+//
+// mlt (Veach 1997, kernels/integrators/mlt.h) runs on the same driver: its
+// seeds are bidirectional paths (one candidate per pixel) whose energies
+// alone come back; chains started at candidate i replay its path into a slot
+// of their own (the whole path, up to max depth + 1 vertices) and mutate it
+// by bidirectional mutations and lens perturbations. Each chain deposits
+// e_d = the generation's total seed energy / chains, which is Veach's b
+// scaling with the chains started by resampling.
 #include <algorithm>
 #include <random>
 
@@ -18,16 +26,29 @@
 
 namespace mlt {
 
-RenderStats render_erpt(RenderContext& ctx, Film& film) {
+namespace {
+
+// What differs between the two integrators on this driver.
+struct EnergyChains {
+    const char* name;
+    const char* program;
+    const char* seed_kernel;
+    const char* chain_kernel;
+    unsigned default_length;
+    size_t default_spc;
+    bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
+    size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
+    const char* kinds[2];    // the two mutation kinds of the stats (their first words name them in the JSON)
+};
+
+RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyChains& cfg) {
     const RenderSettings& st = ctx.settings;
     const Scene& scene = ctx.scene;
     const size_t npix = (size_t)scene.camera.width * scene.camera.height;
     if (st.chain_length < 0) throw InputError("--chain-length must be at least 1");
     if (st.seeds_per_chain < 0) throw InputError("--seeds-per-chain must be at least 1");
-    // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
-    // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
-    const unsigned L = (unsigned)(st.chain_length > 0 ? st.chain_length : 64);
-    const size_t spc = (size_t)(st.seeds_per_chain > 0 ? st.seeds_per_chain : 4);
+    const unsigned L = (unsigned)(st.chain_length > 0 ? st.chain_length : cfg.default_length);
+    const size_t spc = (size_t)(st.seeds_per_chain > 0 ? st.seeds_per_chain : cfg.default_spc);
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
     // --spp counts path evaluations per pixel, seeds and perturbations alike (as pmc's).
@@ -36,7 +57,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     double passes = 0;                              // generations merged (one seed per pixel each)
     struct Kind {
         double proposed = 0, accepted = 0, jump = 0;
-    } kinds[2];                                  // lens, caustic
+    } kinds[2];
     unsigned long long immobile = 0;
     std::vector<long long> chains_history;
 
@@ -44,23 +65,28 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
         SceneInfo si = make_scene_info(scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
         GpuScene gs(dev, scene, ctx.bvh, si);
         BuildStats bs;
-        Program& prog = dev.program("integrators/erpt.cl", program_defines(scene, st.features == "generic"), &bs);
+        Program& prog = dev.program(cfg.program, program_defines(scene, st.features == "generic"), &bs);
         {
             std::lock_guard<std::mutex> lk(sh.mu);
             sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
             sh.build_cached &= bs.from_cache;
-            sh.bytes_per_chain = (int)sizeof(PathState);
+            sh.bytes_per_chain = (int)cfg.state_bytes;
         }
         sh.clock.start();
-        cl_kernel ks = prog.kernel("erpt_seed"), kc = prog.kernel("erpt_chains");
+        cl_kernel ks = prog.kernel(cfg.seed_kernel), kc = prog.kernel(cfg.chain_kernel);
         Buffer film_b = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
-        Buffer seeds = dev.alloc(npix * sizeof(PathState), nullptr, "ERPT seed paths");
-        Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "ERPT seed energies");
+        Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "seed energies");
         Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(8 * sizeof(cl_uint), nullptr, "ERPT counters");
+        Buffer stats = dev.alloc(8 * sizeof(cl_uint), nullptr, "chain counters");
         size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
-        Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "ERPT chain starts");
+        Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
+        // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
+        size_t seeds_cap = cfg.replay ? starts_cap : npix;
+        Buffer seeds = dev.alloc(seeds_cap * cfg.state_bytes, nullptr, cfg.replay ? "mlt chain paths" : "ERPT seed paths");
         RngKey key = chain_rng_key(st.seed, di);
+        // The chains' key mixes the seed and the device (key.k0 is the seed itself: xor-ing them, as before,
+        // gave every --seed the same perturbations). mlt's chains replay their seeds: both kernels use it.
+        const cl_uint chain_seed = key.k0 ^ (key.k1 * 0x9e3779b9u), seed_seed = cfg.replay ? chain_seed : (cl_uint)st.seed;
         std::mt19937 rng(key.k0 ^ (key.k1 * 2654435761u));
         std::vector<float> e(npix), host(npix * 3);
         std::vector<double> ed_in(npix);
@@ -69,11 +95,13 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
             unsigned long long g = next.fetch_add(1);
             auto t0 = std::chrono::steady_clock::now();
             cl_uint i = gs.bind(ks, 0);
-            set_arg(ks, i++, film_b);
-            set_arg(ks, i++, seeds);
+            if (!cfg.replay) {
+                set_arg(ks, i++, film_b);
+                set_arg(ks, i++, seeds);
+            }
             set_arg(ks, i++, energy);
             set_arg(ks, i++, rays);
-            set_arg(ks, i++, (cl_uint)st.seed);
+            set_arg(ks, i++, seed_seed);
             set_arg(ks, i++, (cl_uint)g);
             dev.run(ks, npix);
             dev.read(energy, e.data(), npix * sizeof(float));
@@ -86,7 +114,11 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
             if (!list.empty()) {
                 if (list.size() > starts_cap) {
                     starts_cap = list.size() * 2;
-                    starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "ERPT chain starts");
+                    starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
+                }
+                if (cfg.replay && list.size() > seeds_cap) {
+                    seeds_cap = list.size() * 2;
+                    seeds = dev.alloc(seeds_cap * cfg.state_bytes, nullptr, "mlt chain paths");
                 }
                 dev.write(starts, list.data(), list.size() * sizeof(cl_uint));
                 cl_uint j = gs.bind(kc, 0);
@@ -98,8 +130,9 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
                 set_arg(kc, j++, (cl_uint)list.size());
                 set_arg(kc, j++, (cl_uint)L);
                 set_arg(kc, j++, (cl_float)ed);
-                set_arg(kc, j++, (cl_uint)(key.k0 ^ st.seed));
+                set_arg(kc, j++, chain_seed);
                 set_arg(kc, j++, (cl_uint)g);
+                if (cfg.replay) set_arg(kc, j++, (cl_float)st.lens_share);
                 dev.run(kc, list.size());
             }
             dev.read(film_b, host.data(), host.size() * sizeof(float));
@@ -135,25 +168,27 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
 
     film.sum = sh.film;
     film.scale = passes > 0 ? 1.0 / passes : 0.0;
-    RenderStats rs = sh.stats("erpt", err);
+    RenderStats rs = sh.stats(cfg.name, err);
     rs.samples = (unsigned long long)(passes * (double)npix) + sh.mutations;
     rs.uniform_samples = passes * (double)npix;
-    const char* names[2] = {"lens", "caustic"};
+    const char* const* names = cfg.kinds;
     std::ostringstream kj, kt;
     for (int k = 0; k < 2; ++k) {
         double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
         double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
-        kj << (k ? ", " : "") << "{\"name\": \"" << names[k] << "\", \"proposed\": " << kinds[k].proposed
+        std::string name = names[k];
+        name = name.substr(0, name.find(' '));
+        kj << (k ? ", " : "") << "{\"name\": \"" << name << "\", \"proposed\": " << kinds[k].proposed
            << ", \"acceptance\": " << acc << ", \"accepted_fraction\": " << acc << ", \"mean_jump_px\": " << jump << "}";
         char b[160];
-        std::snprintf(b, sizeof b, "%s%s perturbation: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
+        std::snprintf(b, sizeof b, "%s%s: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
                       names[k], kinds[k].proposed, acc, jump);
         kt << b;
     }
     std::ostringstream o;
     o << "  \"generations\": " << passes << ",\n  \"chains_started\": " << sh.chains_total
       << ",\n  \"chains\": " << (passes > 0 ? (double)sh.chains_total / passes : 0.0)
-      << ",\n  \"bytes_per_chain\": " << sizeof(PathState) << ",\n  \"chain_length\": " << L
+      << ",\n  \"bytes_per_chain\": " << cfg.state_bytes << ",\n  \"chain_length\": " << L
       << ",\n  \"longest_rejection_run\": " << sh.longest_run
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
@@ -163,14 +198,39 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     o << "]";
     rs.extra_json = o.str();
     char buf[256];
-    std::snprintf(buf, sizeof buf, "erpt: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n  ",
-                  passes, sh.chains_total, sizeof(PathState), sh.longest_run);
+    std::snprintf(buf, sizeof buf, "%s: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n  ",
+                  cfg.name, passes, sh.chains_total, cfg.state_bytes, sh.longest_run);
     rs.extra_text = buf + kt.str() + "\n";
     double sum = 0;
     for (double v : sh.film) sum += v;
     if (err.empty() && passes > 0 && !(sum > 0))
-        rs.warning = "erpt: no seed path carried light to the camera: the image is black (no light reaches the view)";
+        rs.warning = std::string(cfg.name) + ": no seed path carried light to the camera: the image is black (no light reaches the view)";
     return rs;
+}
+
+}  // namespace
+
+RenderStats render_erpt(RenderContext& ctx, Film& film) {
+    // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
+    // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
+    EnergyChains cfg{"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState),
+                     {"lens perturbation", "caustic perturbation"}};
+    return render_energy_chains(ctx, film, cfg);
+}
+
+RenderStats render_mlt(RenderContext& ctx, Film& film) {
+    for (const Light& l : ctx.scene.lights)
+        if (l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL)
+            throw InputError("--integrator mlt: the scene has an environment or distant light, which mlt's path space "
+                             "does not hold yet (use pt, bdpt, mmlt or erpt)");
+    // kernels/integrators/mlt.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
+    if (ctx.settings.max_depth > 64)
+        throw InputError("--integrator mlt holds paths of at most 65 vertices: --max-depth 64 at most (got " +
+                         std::to_string(ctx.settings.max_depth) + ")");
+    const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
+    EnergyChains cfg{"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
+                     {"bidirectional mutation", "lens perturbation"}};
+    return render_energy_chains(ctx, film, cfg);
 }
 
 }  // namespace mlt

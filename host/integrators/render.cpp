@@ -408,8 +408,9 @@ RenderStats render(RenderContext& ctx, Film& film) {
     if (i == "pssmlt" || i == "mmlt") return render_pssmlt(ctx, film);  // MMLT runs on the PSSMLT chains (pssmlt.cpp)
     if (i == "pmc") return render_pmc(ctx, film);
     if (i == "erpt") return render_erpt(ctx, film);
+    if (i == "mlt") return render_mlt(ctx, film);
     if (i == "bdpt") return render_bdpt(ctx, film);
-    throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt, pmc or erpt");
+    throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt");
 }
 
 }  // namespace mlt

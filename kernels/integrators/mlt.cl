@@ -1,0 +1,121 @@
+/* mlt.cl: Metropolis light transport over whole paths (mlt.h).
+ * mlt_seed: one bidirectional seed path per pixel (candidate); writes its
+ *   energy. reads: scene; writes: energy, ray_count.
+ * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
+ *   id * mv_slot) and makes `steps` mutations (bidirectional, or with
+ *   probability lens_p a lens perturbation for a path it can move; lens_p = 1:
+ *   the others stay), depositing ed / steps after each
+ *   (expected values). reads: scene, starts; writes: slots, film, ray_count,
+ *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
+ *   film jump x 1024; [5, 6, 7] the same for lens perturbations; [2] chains
+ *   whose seed did not replay; [4] the longest run of rejections). */
+#include "mlt.h"
+
+#define MLT_SEED_STREAM 0x6d6c7473u
+#define MLT_CHAIN_STREAM 0x6d6c7463u
+
+__kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_count, uint seed, uint gen) {
+    int pix = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int npix = info->camera.width * info->camera.height;
+    if (pix >= npix) return;
+    MvRng r = {seed, gen, (uint)pix, 0u, 0u, MLT_SEED_STREAM};
+    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+    float2 u;
+    int K;
+    uint rays = 0;
+    energy[pix] = mv_seed(&s, pix, &r, z, w, a, &u, &K, &rays);
+    atomic_add(ray_count, rays);
+}
+
+__kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
+                         __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
+                         uint gen, float lens_p) {
+    uint id = get_global_id(0);
+    if (id >= count) return;
+    Scene s = make_scene(SCENE_ARGS);
+    __global LightVertex* slot = slots + (size_t)id * (size_t)mv_slot(&s);
+    __global LightVertex* xv = slot + 1;
+    BdVertex z[MV_MAX_VERTS];
+    PathView y;
+    uint rays = 0;
+    /* The seed, replayed from its numbers (z and the mutations' scratch share the memory). */
+    MvRng rs = {seed, gen, starts[id], 0u, 0u, MLT_SEED_STREAM};
+    float2 ux;
+    float3 cx;      /* x's colour (largest channel 1) and the log of its scale */
+    float Lx = 0.0f;
+    int K = 0;
+    {
+        BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+        if (!(mv_seed(&s, (int)starts[id], &rs, z, w, a, &ux, &K, &rays) > 0.0f)) K = 0;
+        for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
+    }
+    if (K > 0) {
+        PathView xs = mv_self(xv, K);
+        cx = mv_colour(&s, &xs, &Lx);
+    }
+    float Fx = K > 0 ? luminance(cx) : 0.0f;
+    if (!(Fx > 0.0f) || !isfinite(Fx)) {
+        atomic_add(ray_count, rays);
+        atomic_inc(stats + 2);
+        return;
+    }
+    float dep = ed / (float)steps, r2 = lens_r2(&s);
+    uint acc[2] = {0, 0}, prop[2] = {0, 0}, run = 0, longest = 0;
+    float jump[2] = {0.0f, 0.0f};
+    for (uint l = 0; l < steps; ++l) {
+        MvRng r = {seed, gen, id, 1u + l, 0u, MLT_CHAIN_STREAM};
+        PathView xs = mv_self(xv, K);
+        int lm = mv_lens_m(&xs);
+        float sel = mv_lens_sel(lm, lens_p);
+        float4 q = mv_rand(&r);
+        int kind = q.x < sel;
+        if (!kind && lens_p >= 1.0f) {
+            /* lens perturbations alone: a path they cannot move stays */
+            film_splat(film, info, ux.x, ux.y, cx * (dep / Fx));
+            continue;
+        }
+        float2 uy;
+        float3 cy = (float3)(0.0f);
+        float a, Ly;
+        if (kind) {
+            float2 off = lens_offset(LENS_R1, r2, q.y, q.z);
+            a = mv_lens(&s, xv, K, lm, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &rays);
+        } else {
+            int dl, dm;
+            a = mv_bidir(&s, xv, K, ux, lens_p, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
+        }
+        float Fy = luminance(cy);
+        if (!(Fy > 0.0f) || !isfinite(Fy)) a = 0.0f;
+        ++prop[kind];
+        if (a > 0.0f) film_splat(film, info, uy.x, uy.y, cy * (dep * a / Fy));
+        if (a < 1.0f) film_splat(film, info, ux.x, ux.y, cx * (dep * (1.0f - a) / Fx));
+        if (a > 0.0f && q.w < a) {
+            jump[kind] += length(uy - ux);
+            mv_commit(xv, K, &y);
+            K = y.K;
+            ux = uy;
+            PathView nx = mv_self(xv, K);
+            cx = mv_colour(&s, &nx, &Lx);
+            Fx = luminance(cx);
+            ++acc[kind];
+            run = 0;
+            if (!(Fx > 0.0f) || !isfinite(Fx)) {
+                /* cannot happen for a path a mutation accepted; stop rather than splat NaN */
+                atomic_inc(stats + 2);
+                break;
+            }
+        } else {
+            longest = max(longest, ++run);
+        }
+    }
+    slot[0].p = (float4)(ux, 0.0f, 0.0f);
+    slot[0].flags = K;
+    atomic_add(ray_count, rays);
+    for (int k = 0; k < 2; ++k) {
+        atomic_add(stats + 5 * k, acc[k]);
+        atomic_add(stats + 5 * k + 1, prop[k]);
+        atomic_add(stats + (k ? 7 : 3), (uint)(jump[k] * 1024.0f / (float)steps));
+    }
+    atomic_max(stats + 4, longest);
+}

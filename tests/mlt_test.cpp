@@ -1,0 +1,121 @@
+// Veach's MLT over whole paths (kernels/integrators/mlt.h): the bidirectional
+// mutation's forward and reverse ratios, and the chains on the door (the
+// furnace and the block-by-block convergence tests take mlt with the other
+// integrators).
+#include <cmath>
+#include <cstdio>
+
+#include "common.h"
+#include "gpu_scene.h"
+
+using namespace mlt;
+
+namespace {
+
+// For proposals x -> y of the bidirectional mutation, the ratio
+// T(y->x) f(y) / (T(x->y) f(x)) and the same ratio computed for the move
+// y -> x (y's new vertices deleted, x's put back: P_d and P_a of the other
+// length, the other path's boundary flags and mixture share) multiply to 1:
+// within 1e-3 (float sums over up to MV_NA_MAX + 1 splits), and a move
+// that was proposed can always be undone (the reverse ratio is never 0).
+// Cornell (diffuse), caustic (glass: delta vertices, light tracing) and
+// door, with the lens share 0.5 (the share enters both ratios) and 0.
+TEST(Mlt, BidirectionalRatiosAreReciprocal) {
+    Device& dev = mlt_test::device();
+    for (const char* name : {"cornell", "caustic", "door"}) {
+        auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
+        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
+        GpuScene gs(dev, ls.scene, ls.bvh, si);
+        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
+        cl_kernel k = prog.kernel("mlt_reciprocity");
+        const size_t npix = 64 * 64, slot = 16 + 2;
+        Buffer slots = dev.alloc(npix * 2 * slot * sizeof(LightVertex), nullptr, "mlt test paths");
+        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt test ratios");
+        for (float lens_p : {0.5f, 0.0f}) {
+            size_t pairs = 0, off = 0, irreversible = 0, longer = 0, shorter = 0;
+            double worst = 0;
+            // The door is dark: 47 of 2 x 4096 seeds carry light; 24 passes there.
+            const bool door = std::string(name) == "door";
+            for (unsigned seed = 1; seed <= (door ? 24u : 2u); ++seed) {
+                cl_uint i = gs.bind(k, 0);
+                set_arg(k, i++, slots);
+                set_arg(k, i++, out);
+                set_arg(k, i++, (cl_uint)seed);
+                set_arg(k, i++, (cl_float)lens_p);
+                dev.run(k, npix);
+                std::vector<float> r(npix * 4);
+                dev.read(out, r.data(), r.size() * sizeof(float));
+                for (size_t p = 0; p < npix; ++p) {
+                    const float* o = &r[4 * p];
+                    if (o[3] < 0) continue;
+                    ++pairs;
+                    if (o[3] > o[2]) ++longer;
+                    if (o[3] < o[2]) ++shorter;
+                    ASSERT_TRUE(std::isfinite(o[0]) && std::isfinite(o[1])) << name << " candidate " << p;
+                    if (!(o[1] > 0)) { ++irreversible; continue; }
+                    double e = std::fabs(std::log((double)o[0] * o[1]));
+                    worst = std::max(worst, e);
+                    if (e > 1e-3) ++off;
+                }
+            }
+            std::printf("%s, lens share %.1f: %zu proposals (%zu longer, %zu shorter), %zu irreversible, %zu not "
+                        "reciprocal (worst |ln(r r')| %.2e)\n",
+                        name, lens_p, pairs, longer, shorter, irreversible, off, worst);
+            EXPECT_GT(pairs, door ? 300u : 1000u) << name;
+            EXPECT_GT(longer, door ? 20u : 50u) << name;
+            EXPECT_GT(shorter, door ? 20u : 50u) << name;
+            EXPECT_EQ(irreversible, 0u) << name;
+            EXPECT_EQ(off, 0u) << name;
+        }
+    }
+}
+
+// The door (light through a gap) at 64x64: chains move under both kinds
+// (acceptance above 0 and below 1 each, jumps of a pixel or more) and the
+// image is finite; its mean against the reference: Converges (integrators_test.cpp).
+TEST(Mlt, DoorChainsMove) {
+    auto ls = mlt_test::load(mlt_test::scene_path("door.gltf"), 64, 64);
+    RenderSettings st;
+    st.integrator = "mlt";
+    st.spp = 256;
+    RenderStats rs;
+    auto img = mlt_test::render_image(ls, st, &rs);
+    ASSERT_TRUE(mlt_test::all_finite(img));
+    const std::string& j = rs.extra_json;
+    double chains = std::atof(j.c_str() + j.find(':', j.find("\"chains_started\"")) + 1);
+    std::printf("door mlt: mean %.5f, %.0f chains; %s\n", mlt_test::mean_luminance(img), chains,
+                j.substr(j.find("\"kinds\""), j.find("]", j.find("\"kinds\"")) - j.find("\"kinds\"") + 1).c_str());
+    EXPECT_GT(chains, 50);
+    size_t at = j.find("\"kinds\"");
+    for (int k = 0; k < 2; ++k) {
+        at = j.find("\"acceptance\"", at + 1);
+        double acc = std::atof(j.c_str() + j.find(':', at) + 1);
+        double jump = std::atof(j.c_str() + j.find(':', j.find("\"mean_jump_px\"", at)) + 1);
+        EXPECT_GT(acc, 0.02) << "kind " << k;
+        EXPECT_LT(acc, 0.99) << "kind " << k;
+        EXPECT_GT(jump, 0.5) << "kind " << k;
+    }
+}
+
+// mlt refuses what its path space does not hold (a sky, paths over 65
+// vertices) with one line naming it.
+TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {
+    auto refuses = [](const mlt_test::LoadedScene& ls, int depth, const char* says) {
+        RenderSettings st;
+        st.integrator = "mlt";
+        st.spp = 4;
+        st.max_depth = depth;
+        try {
+            mlt_test::render_image(ls, st);
+            ADD_FAILURE() << "accepted: " << says;
+        } catch (const InputError& e) {
+            EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+        }
+    };
+    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--max-depth 64 at most");
+    EnvSpec sky;
+    sky.has_color = true;
+    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16, sky), 8, "environment or distant light");
+}
+
+}  // namespace
