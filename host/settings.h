@@ -45,8 +45,8 @@ struct RenderSettings {
                                        // an eighth of the image width; "none": no film steps)
     int chain_length = 0;              // pmc, erpt, mlt: mutations per chain (L; 0: pmc 256, erpt 64, mlt 256)
     int seeds_per_chain = 0;           // pmc, erpt, mlt: seed paths per generation per chain started (0: 256, 4, 16)
-    double lens_share = 0.5;           // mlt: probability of a lens perturbation for a path it can move (the rest:
-                                       // bidirectional mutations; 1: lens perturbations alone, other paths stay)
+    double perturb_share = 0.5;        // mlt: probability of a perturbation (lens or caustic) for a path one can
+                                       // move (the rest: bidirectional mutations; 1: perturbations alone)
     double energy_quantum = 0;         // PMC: e_d (0: total seed energy / chains per generation)
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
     double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)

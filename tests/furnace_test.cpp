@@ -32,15 +32,21 @@ TEST(Furnace, Mmlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf
 TEST(Furnace, Erpt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "erpt"); }
 TEST(Furnace, ErptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "erpt"); }
 // Veach's MLT over whole paths (mlt.h): bidirectional seeds, both mutation
-// kinds, and the bidirectional mutation alone (lens share 0).
+// kinds, the perturbations alone (share 1: paths none can move stay) and the
+// bidirectional mutation alone (share 0).
 TEST(Furnace, Mlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mlt"); }
 // mlt holds paths of 65 vertices at most: the Neumann series to rho^64 (0.1% short of 5).
 TEST(Furnace, MltHighAlbedo) {
     mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0 * (1 - std::pow(0.9, 65)), 256, 64, "mlt");
 }
+TEST(Furnace, MltPerturbationsAlone) {
+    RenderSettings st;
+    st.perturb_share = 1;
+    mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mlt", 0, st);
+}
 TEST(Furnace, MltBidirectionalAlone) {
     RenderSettings st;
-    st.lens_share = 0;
+    st.perturb_share = 0;
     mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mlt", 0, st);
 }
 TEST(Furnace, BdptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "bdpt"); }

@@ -70,6 +70,52 @@ TEST(Mlt, BidirectionalRatiosAreReciprocal) {
     }
 }
 
+// The caustic perturbation's evaluation along a caustic path's own light
+// direction retraces that path (mlt.h mv_caustic_eval): on the caustic
+// scene, every seed path E D S+ L lands on its own y1 (1e-3 of the scene's
+// size) at its own film point (1e-2 px), and its light-tracing weight has the
+// colour of f (1e-3 of the largest channel: the two differ by scalar factors).
+TEST(Mlt, CausticPerturbationRetracesItsPath) {
+    Device& dev = mlt_test::device();
+    auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 64, 64);
+    SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
+    GpuScene gs(dev, ls.scene, ls.bvh, si);
+    Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
+    cl_kernel k = prog.kernel("mlt_caustic_self");
+    const size_t npix = 64 * 64, slot = 16 + 2;
+    Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
+    Buffer out = dev.alloc(npix * 8 * sizeof(float), nullptr, "mlt caustic check");
+    size_t paths = 0, off = 0, moved = 0, other = 0;
+    double worst_d = 0, worst_px = 0, worst_c = 0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+        cl_uint i = gs.bind(k, 0);
+        set_arg(k, i++, slots);
+        set_arg(k, i++, out);
+        set_arg(k, i++, (cl_uint)seed);
+        dev.run(k, npix);
+        std::vector<float> r(npix * 8);
+        dev.read(out, r.data(), r.size() * sizeof(float));
+        for (size_t p = 0; p < npix; ++p) {
+            const float* o = &r[8 * p];
+            if (o[6] < 0) continue;
+            ++paths;
+            worst_d = std::max(worst_d, (double)o[0]);
+            worst_px = std::max(worst_px, std::hypot((double)o[1], (double)o[2]));
+            worst_c = std::max(worst_c, (double)o[7]);
+            if (o[0] > 1e-3 * ls.scene.radius()) ++off;
+            if (std::hypot(o[1], o[2]) > 1e-2) ++moved;
+            if (o[7] > 1e-3) ++other;
+        }
+    }
+    std::printf("caustic: %zu seed paths E D S+ L; %zu land elsewhere (worst %.2e), %zu at another film point (worst "
+                "%.2e px), %zu of another colour (worst %.2e)\n",
+                paths, off, worst_d, moved, worst_px, other, worst_c);
+    EXPECT_GT(paths, 50u);
+    EXPECT_EQ(off, 0u);
+    EXPECT_EQ(moved, 0u);
+    EXPECT_EQ(other, 0u);
+}
+
 // The door (light through a gap) at 64x64: chains move under both kinds
 // (acceptance above 0 and below 1 each, jumps of a pixel or more) and the
 // image is finite; its mean against the reference: Converges (integrators_test.cpp).

@@ -211,7 +211,7 @@ MltBench mlt_bench(Device& dev, const Scene& s, const FlatBvh& bvh, double budge
     st.integrator = "mlt";
     st.max_depth = max_depth;
     st.progress = false;
-    st.lens_share = lens;
+    st.perturb_share = lens;
     RenderSettings warm = st;
     warm.spp = 1;
     RenderContext wctx{s, bvh, warm, {&dev}, {}};

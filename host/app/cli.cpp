@@ -52,7 +52,8 @@ static const char* kUsage =
     "  --integrator NAME     pt (path tracer), bdpt (bidirectional path tracer), pssmlt (Kelemen PSSMLT),\n"
     "                        mmlt (multiplexed MLT over bidirectional paths), pmc (PMC-ERPT), erpt (ERPT in\n"
     "                        path space: lens perturbations of pt seeds, Cline 2005) or mlt (Veach's MLT: whole\n"
-    "                        paths under bidirectional mutations and lens perturbations; area and point lights) [pt]\n"
+    "                        paths under bidirectional mutations, lens, caustic and multi-chain perturbations; area\n"
+    "                        and point lights) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
@@ -92,8 +93,8 @@ static const char* kUsage =
     "  --chain-length L      pmc, erpt, mlt: mutations per chain [pmc 256, erpt 64, mlt 256]\n"
     "  --seeds-per-chain S   pmc, erpt, mlt: seed paths per generation per chain started [pmc 256, erpt 4, mlt 16]\n"
     "  --energy-quantum E    pmc, erpt, mlt: energy per chain e_d [0: total seed energy / chains per generation]\n"
-    "  --lens-share P        mlt: probability of a lens perturbation for a path it can move, else a bidirectional\n"
-    "                        mutation; 0: bidirectional mutations alone, 1: lens perturbations alone [0.5]\n"
+    "  --perturb-share P     mlt: probability of a perturbation (lens, caustic or multi-chain) for a path one can\n"
+    "                        move, else a bidirectional mutation; 0: bidirectional alone, 1: perturbations alone [0.5]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
     "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
@@ -215,7 +216,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--chain-length") st.chain_length = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_number(a, next(), 1, 1 << 20);
         else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);
-        else if (a == "--lens-share") st.lens_share = parse_number(a, next(), 0, 1);
+        else if (a == "--perturb-share") st.perturb_share = parse_number(a, next(), 0, 1);
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
         else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);

@@ -38,7 +38,7 @@ struct EnergyChains {
     size_t default_spc;
     bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
     size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
-    const char* kinds[2];    // the two mutation kinds of the stats (their first words name them in the JSON)
+    const char* kinds[4];    // the mutation kinds of the stats (their first words name them in the JSON; null: none)
 };
 
 RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyChains& cfg) {
@@ -57,7 +57,11 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     double passes = 0;                              // generations merged (one seed per pixel each)
     struct Kind {
         double proposed = 0, accepted = 0, jump = 0;
-    } kinds[2];
+    } kinds[4];
+    // Counters of kind k in the chain kernels' stats: accepted, proposed, summed per-chain mean jump x 1024.
+    const int acc_at[4] = {0, 5, 8, 11}, prop_at[4] = {1, 6, 9, 12}, jump_at[4] = {3, 7, 10, 13};
+    int nkinds = 0;
+    while (nkinds < 4 && cfg.kinds[nkinds]) ++nkinds;
     unsigned long long immobile = 0;
     std::vector<long long> chains_history;
 
@@ -77,7 +81,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
         Buffer film_b = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
         Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "seed energies");
         Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(8 * sizeof(cl_uint), nullptr, "chain counters");
+        Buffer stats = dev.alloc(14 * sizeof(cl_uint), nullptr, "chain counters");
         size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
         Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
         // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
@@ -132,28 +136,29 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
                 set_arg(kc, j++, (cl_float)ed);
                 set_arg(kc, j++, chain_seed);
                 set_arg(kc, j++, (cl_uint)g);
-                if (cfg.replay) set_arg(kc, j++, (cl_float)st.lens_share);
+                if (cfg.replay) set_arg(kc, j++, (cl_float)st.perturb_share);
                 dev.run(kc, list.size());
             }
             dev.read(film_b, host.data(), host.size() * sizeof(float));
-            cl_uint r = 0, cs[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+            cl_uint r = 0, cs[14] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
             dev.read(rays, &r, sizeof r);
             dev.read(stats, cs, sizeof cs);
             dev.fill_zero(film_b);
             dev.fill_zero(rays);
             dev.fill_zero(stats);
-            sh.launched(di, (double)npix + (double)cs[1] + (double)cs[6], t0);
-            sh.spent += npix + cs[1] + cs[6];
+            const unsigned long long proposed = (unsigned long long)cs[1] + cs[6] + cs[9] + cs[12];
+            sh.launched(di, (double)npix + (double)proposed, t0);
+            sh.spent += npix + proposed;
             std::lock_guard<std::mutex> lk(sh.mu);
             for (size_t p = 0; p < host.size(); ++p) sh.film[p] += host[p];
             passes += 1;
-            sh.mutations += cs[1] + cs[6];
+            sh.mutations += proposed;
             sh.rays += r;
             sh.chains_total += (long long)list.size();
-            for (int k = 0; k < 2; ++k) {
-                kinds[k].proposed += cs[k ? 6 : 1];
-                kinds[k].accepted += cs[k ? 5 : 0];
-                kinds[k].jump += (double)cs[k ? 7 : 3] / 1024.0 * (double)L;
+            for (int k = 0; k < nkinds; ++k) {
+                kinds[k].proposed += cs[prop_at[k]];
+                kinds[k].accepted += cs[acc_at[k]];
+                kinds[k].jump += (double)cs[jump_at[k]] / 1024.0 * (double)L;
             }
             immobile += cs[2];
             sh.longest_run = std::max(sh.longest_run, (unsigned)cs[4]);
@@ -173,7 +178,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     rs.uniform_samples = passes * (double)npix;
     const char* const* names = cfg.kinds;
     std::ostringstream kj, kt;
-    for (int k = 0; k < 2; ++k) {
+    for (int k = 0; k < nkinds; ++k) {
         double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
         double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
         std::string name = names[k];
@@ -214,7 +219,7 @@ RenderStats render_erpt(RenderContext& ctx, Film& film) {
     // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
     // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
     EnergyChains cfg{"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState),
-                     {"lens perturbation", "caustic perturbation"}};
+                     {"lens perturbation", "caustic perturbation", nullptr, nullptr}};
     return render_energy_chains(ctx, film, cfg);
 }
 
@@ -229,7 +234,7 @@ RenderStats render_mlt(RenderContext& ctx, Film& film) {
                          std::to_string(ctx.settings.max_depth) + ")");
     const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
     EnergyChains cfg{"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
-                     {"bidirectional mutation", "lens perturbation"}};
+                     {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation"}};
     return render_energy_chains(ctx, film, cfg);
 }
 

@@ -1,14 +1,18 @@
 /* mlt.cl: Metropolis light transport over whole paths (mlt.h).
- * mlt_seed: one bidirectional seed path per pixel (candidate); writes its
- *   energy. reads: scene; writes: energy, ray_count.
+ * mlt_seed: one bidirectional seed per pixel (candidate: every split of a
+ *   camera and a light walk of one length, mv_seed); writes its energy.
+ *   reads: scene; writes: energy, ray_count.
  * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
  *   id * mv_slot) and makes `steps` mutations (bidirectional, or with
- *   probability lens_p a lens perturbation for a path it can move; lens_p = 1:
- *   the others stay), depositing ed / steps after each
+ *   probability `share` a perturbation for a path one can move: lens,
+ *   caustic for E D S+ L, multi-chain for E S* D S+ ...; share = 1: the
+ *   others stay), depositing ed / steps
+ *   after each
  *   (expected values). reads: scene, starts; writes: slots, film, ray_count,
  *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
- *   film jump x 1024; [5, 6, 7] the same for lens perturbations; [2] chains
- *   whose seed did not replay; [4] the longest run of rejections). */
+ *   film jump x 1024; [5, 6, 7] the same for lens perturbations, [8, 9, 10]
+ *   for caustic perturbations, [11, 12, 13] for multi-chain ones; [2] chains whose seed did not replay; [4] the
+ *   longest run of rejections). */
 #include "mlt.h"
 
 #define MLT_SEED_STREAM 0x6d6c7473u
@@ -30,7 +34,7 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_
 
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
                          __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
-                         uint gen, float lens_p) {
+                         uint gen, float share) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
@@ -61,16 +65,16 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         return;
     }
     float dep = ed / (float)steps, r2 = lens_r2(&s);
-    uint acc[2] = {0, 0}, prop[2] = {0, 0}, run = 0, longest = 0;
-    float jump[2] = {0.0f, 0.0f};
+    uint acc[4] = {0, 0, 0, 0}, prop[4] = {0, 0, 0, 0}, run = 0, longest = 0;
+    float jump[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     for (uint l = 0; l < steps; ++l) {
         MvRng r = {seed, gen, id, 1u + l, 0u, MLT_CHAIN_STREAM};
         PathView xs = mv_self(xv, K);
-        int lm = mv_lens_m(&xs);
-        float sel = mv_lens_sel(lm, lens_p);
+        int code, pk = mv_pert_kind(&xs, &code);
+        float sel = pk ? share : 0.0f;
         float4 q = mv_rand(&r);
-        int kind = q.x < sel;
-        if (!kind && lens_p >= 1.0f) {
+        int kind = q.x < sel ? pk : 0;  /* 0 bidirectional, 1 lens, 2 caustic, 3 multi-chain */
+        if (!kind && share >= 1.0f) {
             /* lens perturbations alone: a path they cannot move stays */
             film_splat(film, info, ux.x, ux.y, cx * (dep / Fx));
             continue;
@@ -78,12 +82,18 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         float2 uy;
         float3 cy = (float3)(0.0f);
         float a, Ly;
-        if (kind) {
+        if (kind == 1) {
             float2 off = lens_offset(LENS_R1, r2, q.y, q.z);
-            a = mv_lens(&s, xv, K, lm, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &rays);
+            a = mv_lens(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &rays);
+        } else if (kind == 2) {
+            a = mv_caustic(&s, xv, K, code, ux, q.y, q.z, z, &y, &uy, &cy, &rays);
+        } else if (kind == 3) {
+            float4 q2 = mv_rand(&r);
+            float2 off = lens_offset(LENS_R1, r2, q.y, q.z);
+            a = mv_mchain(&s, xv, K, code, ux, off, q2.x, q2.y, z, &y, &uy, &cy, &rays);
         } else {
             int dl, dm;
-            a = mv_bidir(&s, xv, K, ux, lens_p, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
+            a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
         }
         float Fy = luminance(cy);
         if (!(Fy > 0.0f) || !isfinite(Fy)) a = 0.0f;
@@ -112,10 +122,11 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     slot[0].p = (float4)(ux, 0.0f, 0.0f);
     slot[0].flags = K;
     atomic_add(ray_count, rays);
-    for (int k = 0; k < 2; ++k) {
-        atomic_add(stats + 5 * k, acc[k]);
-        atomic_add(stats + 5 * k + 1, prop[k]);
-        atomic_add(stats + (k ? 7 : 3), (uint)(jump[k] * 1024.0f / (float)steps));
+    const int at_acc[4] = {0, 5, 8, 11}, at_prop[4] = {1, 6, 9, 12}, at_jump[4] = {3, 7, 10, 13};
+    for (int k = 0; k < 4; ++k) {
+        atomic_add(stats + at_acc[k], acc[k]);
+        atomic_add(stats + at_prop[k], prop[k]);
+        atomic_add(stats + at_jump[k], (uint)(jump[k] * 1024.0f / (float)steps));
     }
     atomic_max(stats + 4, longest);
 }

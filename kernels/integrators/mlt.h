@@ -1,7 +1,7 @@
 /* mlt.h: Metropolis light transport over paths (Veach and Guibas 1997;
  * Veach 1997 ch. 11): a chain's state is the whole path y1 .. yK (yK on a
  * light, y0 the pinhole; at most MV_MAX_VERTS vertices), mutated by the
- * bidirectional mutation and the lens perturbation.
+ * bidirectional mutation and the lens, caustic and multi-chain perturbations.
  *
  * Measure and contribution. The film point u replaces y1 (as in lens.h:
  * pt's camera weight is 1 per unit film area), so with s_i = f_s(i)
@@ -35,9 +35,17 @@
  *
  * Lens perturbation: as lens.h on the full state (film offset 1/r,
  * y1 .. ym retraced with the same delta lobes, y_{m+1} reconnected to the
- * kept y_{m+2}); symmetric, acceptance min(1, F(y)/F(x)). The mixture picks
- * it with probability lens_p when x can be perturbed so (the selection
- * probability enters the bidirectional acceptance as p_sel(y) / p_sel(x)).
+ * kept y_{m+2}); symmetric, acceptance min(1, F(y)/F(x)). Caustic
+ * perturbation of E D S+ L paths: the light's direction turned by a 1/theta
+ * angle, the chain retraced, the camera's view of where it lands;
+ * acceptance from the light-tracing weights (lens.h). The mixture picks a
+ * perturbation with probability `share` when one can move x (no path suits
+ * both), else the bidirectional mutation (the selection probability enters
+ * its acceptance as (1 - p_sel(y)) / (1 - p_sel(x))). Multi-chain
+ * perturbation of E S* D S+ X paths: a lens perturbation to D, the direction
+ * leaving D turned likewise and traced through the next delta chain to X,
+ * reconnected to the vertex after it; symmetric in (film point, direction
+ * at D, the rest), acceptance from f in those coordinates (mv_mchain_value).
  *
  * Seeds (mv_seed): a BDPT sample of one path length per candidate: every
  * split of one camera and one light walk, balance heuristic over the splits,
@@ -521,8 +529,48 @@ static inline int mv_lens_m(const PathView* pv) {
     if (m + 2 < K && (pv_get(pv, m + 2).flags & PV_DELTA)) return -1;
     return m;
 }
-/* The mixture's probability of a lens perturbation at a path with lens_m leading delta vertices. */
-static inline float mv_lens_sel(int lens_m, float lens_p) { return lens_m >= 0 ? lens_p : 0.0f; }
+/* Caustic perturbation (Veach §11.4.3) on the full state: paths E D S^m L,
+ * 1 <= m <= PS_MAX_SPEC, L on an area light; returns m or -1. */
+static inline int mv_caustic_m(const PathView* pv) {
+    int K = pv->K, m = K - 2;
+    if (m < 1 || m > PS_MAX_SPEC) return -1;
+    if ((pv_get(pv, K).flags & PV_PUNCTUAL) || (pv_get(pv, 1).flags & PV_DELTA)) return -1;
+    for (int i = 2; i < K; ++i)
+        if (!(pv_get(pv, i).flags & PV_DELTA)) return -1;
+    return m;
+}
+
+/* Multi-chain perturbation (Veach §11.4.4) of paths E S^m1 D S^m2 X, 1 <= m2,
+ * m1, m2 <= PS_MAX_SPEC, that neither other perturbation moves: X the light
+ * end (an area light), or a non-delta vertex followed by the light end or
+ * another non-delta vertex. Returns m1 + 16 m2, or -1. */
+static inline int mv_mchain_m(const PathView* pv) {
+    int K = pv->K, m1 = 0, m2 = 0;
+    while (m1 < K && (pv_get(pv, m1 + 1).flags & PV_DELTA)) ++m1;
+    if (m1 > PS_MAX_SPEC || m1 + 2 > K) return -1;
+    while (m1 + 2 + m2 <= K && (pv_get(pv, m1 + 2 + m2).flags & PV_DELTA)) ++m2;
+    int n = m1 + m2 + 2;  /* X's index */
+    if (m2 < 1 || m2 > PS_MAX_SPEC || n > K) return -1;
+    if (n == K) return (pv_get(pv, K).flags & PV_PUNCTUAL) ? -1 : m1 + 16 * m2;
+    if (n + 1 < K && (pv_get(pv, n + 1).flags & PV_DELTA)) return -1;
+    return m1 + 16 * m2;
+}
+
+/* The perturbation that moves path pv (no path suits two): 1 lens, 2
+ * caustic, 3 multi-chain, 0 none; *code its parameter. */
+static inline int mv_pert_kind(const PathView* pv, int* code) {
+    if ((*code = mv_lens_m(pv)) >= 0) return 1;
+    if ((*code = mv_caustic_m(pv)) >= 0) return 2;
+    if ((*code = mv_mchain_m(pv)) >= 0) return 3;
+    return 0;
+}
+
+/* The mixture's probability of a perturbation at path pv, the rest going to
+ * the bidirectional mutation. */
+static inline float mv_pert_sel(const PathView* pv, float share) {
+    int code;
+    return mv_pert_kind(pv, &code) ? share : 0.0f;
+}
 
 /* The whole path as a view. */
 static inline PathView mv_self(const __global LightVertex* xv, int K) {
@@ -622,9 +670,8 @@ static inline float mv_bidir_ratio(const Scene* s, const PathView* from, const P
     if (!(Ry > 0.0f)) return 0.0f;
     float3 cx;
     float Rx = mv_ratio(s, from, l, m, fp, &cx);
-    float fwd = Rx * mv_pd(K, l, m) * mv_pa(K, l, m, maxv, na) * (1.0f - mv_lens_sel(mv_lens_m(from), lens_p));
-    float rev = Ry * mv_pd(Ky, l, l + na + 1) * mv_pa(Ky, l, l + na + 1, maxv, nd) *
-                (1.0f - mv_lens_sel(mv_lens_m(to), lens_p));
+    float fwd = Rx * mv_pd(K, l, m) * mv_pa(K, l, m, maxv, na) * (1.0f - mv_pert_sel(from, lens_p));
+    float rev = Ry * mv_pd(Ky, l, l + na + 1) * mv_pa(Ky, l, l + na + 1, maxv, nd) * (1.0f - mv_pert_sel(to, lens_p));
     if (!(fwd > 0.0f)) return 0.0f;  /* no split rebuilds from's segment: the move cannot be undone */
     float a = rev / fwd;
     return isfinite(a) ? a : 0.0f;
@@ -683,6 +730,162 @@ static inline float mv_lens(const Scene* s, const __global LightVertex* xv, int 
     *col_y = mv_colour(s, y, Ly);
     float Fy = luminance(*col_y);
     return (Fy > 0.0f && isfinite(Fy)) ? fmin(1.0f, Fy / Fx * exp(*Ly - Lx)) : 0.0f;
+}
+
+/* The caustic path of x (m delta vertices) leaving its light end along w:
+ * its light-tracing weight (importance from the light through the same delta
+ * lobes to the landing vertex, seen by the camera: the deltas cancel vertex
+ * by vertex, lens.h's caustic_eval), its vertices y1 .. yK-1 in z and its
+ * film point; 0 if it leaves x's family. */
+static inline float3 mv_caustic_eval(const Scene* s, const PathView* x, int m, float3 w, BdVertex* z, float2* u,
+                                     uint* rays) {
+    float3 zero = (float3)(0.0f);
+    BdVertex L = pv_get(x, x->K);
+    float cz = dot(L.ng, w);
+    if (!(cz > 0.0f)) return zero;  /* one-sided emitter */
+    float3 thr = L.le * cz;
+    float3 o = offset_ray_origin(L.p, L.ng, s->info->scene_center.w), d = w;
+    for (int i = 0; i <= m; ++i) {
+        Hit h;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &h)) return zero;
+        BdVertex v = mv_hit(s, &h, o, d);
+        int k = m - i;  /* this is y_{k+1} */
+        if (i == m) {
+            v.beta = thr;
+            float fx, fy;
+            float3 val = bd_to_camera(s, &v, 0, &fx, &fy, rays);
+            z[0] = v;
+            *u = (float2)(fx, fy);
+            return val;
+        }
+        int fl = pv_get(x, k + 1).flags;
+        v.flags = fl;
+        float3 wo, wi;
+        float3 rho = ps_specular_step(s, &v, (fl & PV_TRANSMIT) != 0, &o, &d, &wo, &wi);
+        if (!bd_nonzero(rho)) return zero;
+        if (wi.z * wo.z <= 0.0f && bsdf_is_solid(&v.bp)) {  /* importance: no radiance scale (as bd_scatter) */
+            float eta = wo.z > 0.0f ? v.bp.ior : 1.0f / v.bp.ior;
+            rho *= eta * eta;
+        }
+        float cs = fabs(wi.z);
+        thr *= rho * (cs > 0.0f ? bd_light_cos(&v, d) / cs : 0.0f);
+        z[k] = v;
+    }
+    return zero;
+}
+
+/* The caustic perturbation of x (m delta vertices): the light's direction
+ * turned by a 1/theta angle (caustic_dir, symmetric), the chain retraced and
+ * the camera's view of where it lands; acceptance min(1, W(y) / W(x)) of the
+ * light-tracing weights (lens.h derives it for erpt's state). */
+static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, int K, int m, float2 ux, float u1,
+                               float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y, uint* rays) {
+    PathView xs = mv_self(xv, K);
+    float3 lp = pv_get(&xs, K).p, w = normalize(pv_get(&xs, K - 1).p - lp);
+    float2 u0;
+    float Wx = luminance(mv_caustic_eval(s, &xs, m, w, z, &u0, rays));
+    if (!(Wx > 0.0f) || !isfinite(Wx)) return 0.0f;
+    *col_y = mv_caustic_eval(s, &xs, m, caustic_dir(w, u1, u2), z, uy, rays);
+    float Wy = luminance(*col_y);
+    y->x = xv; y->z = z; y->l = 0; y->na = K - 1; y->m = K; y->K = K;
+    y->fl_l = 0;
+    y->fl_r = xv[K - 1].pad0;
+    return (Wy > 0.0f && isfinite(Wy)) ? fmin(1.0f, Wy / Wx) : 0.0f;
+}
+
+/* f of an E S^m1 D S^m2 X path in the multi-chain perturbation's
+ * coordinates (film point, the direction w leaving D, the vertices after X):
+ * the delta throughputs, f_s(D) |ns.w|, and X's emission or s_X e(X, next)
+ * times suf (the colour of everything after X, common to x and y). */
+static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1, int m2, float3 suf) {
+    float3 c = (float3)(1.0f);
+    int n = m1 + m2 + 2;
+    for (int i = 1; i <= n; ++i) {
+        BdVertex v = pv_get(pv, i);
+        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
+        if (i == pv->K) return c * mv_le(s, &v, wc);
+        BdVertex nx = pv_get(pv, i + 1);
+        float3 wl = normalize(nx.p - v.p);
+        float3 fs, fc, fl, phi;
+        if (i == m1 + 1) {
+            float pf, pr;
+            c *= bd_eval(&v, wc, wl, &pf, &pr) * fabs(dot(v.ns, wl));
+        } else {
+            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
+            c *= i == n ? fs * mv_edge(&v, &nx) * suf : phi;
+        }
+        if (!bd_nonzero(c)) return c;
+    }
+    return c;
+}
+
+/* The multi-chain perturbation of x (code m1 + 16 m2): a lens perturbation
+ * by film offset off through the m1 delta vertices to D, the direction
+ * leaving D turned by a 1/theta angle (caustic_dir, symmetric) and traced
+ * through the m2 delta vertices with the same lobes to X, X reconnected to
+ * the vertex after it (or X the light end). The move is symmetric in the
+ * coordinates of mv_mchain_value: a = min(1, F(y)/F(x)) in them. */
+static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, int K, int code, float2 ux, float2 off,
+                              float u1, float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y, uint* rays) {
+    Camera c = s->info->camera;
+    int m1 = code & 15, m2 = code >> 4, n = m1 + m2 + 2;
+    PathView xs = mv_self(xv, K);
+    /* the colour past X (common) */
+    float3 suf = (float3)(1.0f);
+    if (n < K) {
+        float ls = 0.0f;
+        BdVertex v = pv_get(&xs, n + 1);
+        for (int i = n + 1; i < K; ++i) {
+            BdVertex nx = pv_get(&xs, i + 1);
+            float3 wc = normalize(pv_pos(s, &xs, i - 1) - v.p), wl = normalize(nx.p - v.p);
+            float3 fs, fc, fl, phi;
+            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
+            suf = mv_renorm(suf * ((v.flags & PV_DELTA) ? phi : phi * mv_edge(&v, &nx)), &ls);
+            v = nx;
+        }
+        suf = mv_renorm(suf * mv_le(s, &v, normalize(pv_pos(s, &xs, K - 1) - v.p)), &ls);
+    }
+    float Fx = luminance(mv_mchain_value(s, &xs, m1, m2, suf));
+    if (!(Fx > 0.0f) || !isfinite(Fx)) return 0.0f;
+    float2 v = ux + off;
+    *uy = v;
+    if (!(v.x >= 0.0f && v.x < (float)c.width && v.y >= 0.0f && v.y < (float)c.height)) return 0.0f;
+    y->x = xv; y->z = z; y->l = 0; y->na = n < K ? n : K; y->m = y->na + 1; y->K = K;
+    y->fl_l = 0;
+    y->fl_r = n < K ? xv[n].pad0 : 0;
+    float3 o, d = camera_ray(c, v.x, v.y, &o);
+    float3 wd = normalize(pv_get(&xs, m1 + 2).p - pv_get(&xs, m1 + 1).p);  /* x's direction leaving D */
+    for (int i = 0; i < n; ++i) {
+        Hit h;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &h)) return 0.0f;
+        z[i] = mv_hit(s, &h, o, d);
+        if (i == n - 1) break;
+        if (i == m1) {
+            /* D: the turned direction, on the side its lobe allows (bd_eval checks it) */
+            z[i].flags = 0;
+            d = caustic_dir(wd, u1, u2);
+            o = offset_ray_origin(z[i].p, dot(d, z[i].ng) > 0.0f ? z[i].ng : -z[i].ng, s->info->scene_center.w);
+            continue;
+        }
+        int fl = xv[i].pad0;
+        z[i].flags = fl;
+        float3 wo, wi;
+        if (!bd_nonzero(ps_specular_step(s, &z[i], (fl & PV_TRANSMIT) != 0, &o, &d, &wo, &wi))) return 0.0f;
+    }
+    if (n == K) {
+        if (!bd_nonzero(z[n - 1].le)) return 0.0f;
+        z[n - 1].flags = PV_LIGHT;
+    } else {
+        z[n - 1].flags = 0;
+        BdVertex b = pv_get(y, n + 1);
+        if (!bd_visible(s, z[n - 1].p, z[n - 1].ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays))
+            return 0.0f;
+    }
+    *col_y = mv_mchain_value(s, y, m1, m2, suf);
+    float Fy = luminance(*col_y);
+    return (Fy > 0.0f && isfinite(Fy)) ? fmin(1.0f, Fy / Fx) : 0.0f;
 }
 
 /* Writes y (viewed over x's vertices) into x's slot. */

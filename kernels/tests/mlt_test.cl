@@ -59,3 +59,47 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
         return;
     }
 }
+
+/* mlt_caustic_self: for each candidate whose seed path is E D S+ L, the
+ * caustic perturbation's evaluation along the path's own light direction
+ * retraces it: out[8 id ..]: landing point's distance to y1, film position
+ * less the seed's (x, y), the light-tracing weight's colour over its largest
+ * channel (rgb) and f's the same way (rgb)... packed as: [0] distance, [1] dx,
+ * [2] dy, [3..5] weight colour, [6] m (-1: not such a path), [7] the largest
+ * difference of the two colours (each over its largest channel). */
+__kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __global float* out, uint seed) {
+    int id = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int npix = info->camera.width * info->camera.height;
+    if (id >= npix) return;
+    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global float* o = out + 8 * id;
+    for (int i = 0; i < 8; ++i) o[i] = 0.0f;
+    o[6] = -1.0f;
+    BdVertex z[MV_MAX_VERTS];
+    uint rays = 0;
+    int K = 0;
+    float2 ux;
+    {
+        BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+        MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
+        if (!(mv_seed(&s, id, &rs, z, w, a, &ux, &K, &rays) > 0.0f)) return;
+        for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
+    }
+    PathView xs = mv_self(xv, K);
+    int m = mv_caustic_m(&xs);
+    if (m < 0) return;
+    float3 lp = pv_get(&xs, K).p, wdir = normalize(pv_get(&xs, K - 1).p - lp);
+    float2 u;
+    float3 W = mv_caustic_eval(&s, &xs, m, wdir, z, &u, &rays);
+    float Lx;
+    float3 f = mv_colour(&s, &xs, &Lx);
+    o[0] = length(z[0].p - pv_get(&xs, 1).p);
+    o[1] = u.x - ux.x;
+    o[2] = u.y - ux.y;
+    float mw = max3(W), mf = max3(f);
+    float3 cw = mw > 0.0f ? W / mw : (float3)(0.0f), cf = mf > 0.0f ? f / mf : (float3)(0.0f);
+    o[3] = cw.x; o[4] = cw.y; o[5] = cw.z;
+    o[6] = (float)m;
+    o[7] = (mw > 0.0f && mf > 0.0f) ? max3(fabs(cw - cf)) : 1.0f;
+}
