@@ -143,6 +143,52 @@ TEST(Mlt, DoorChainsMove) {
     }
 }
 
+// PMC-ERPT's adaptation over the lens perturbation's three sizes (lens.h,
+// erpt.cpp; Lai et al. 2007), for erpt and mlt in the furnace: the weights
+// are recorded per generation, each set sums to 1 with the floor (0.02)
+// held, they move away from the uniform start, and the image keeps the
+// furnace value (2; 2%: a 24x24 image at 512 evaluations per pixel spreads by
+// about 0.5%).
+TEST(Mlt, AdaptedLensSizesKeepTheFurnace) {
+    auto ls = mlt_test::load(mlt_test::scene_path("furnace.gltf"), 24, 24);
+    for (const char* integ : {"erpt", "mlt"}) {
+        RenderSettings st;
+        st.integrator = integ;
+        st.spp = 512;
+        st.max_depth = 64;
+        st.adapt_rate = 0.5;
+        RenderStats rs;
+        auto img = mlt_test::render_image(ls, st, &rs);
+        ASSERT_TRUE(mlt_test::all_finite(img));
+        double mean = 0;
+        for (float v : img) mean += v;
+        mean /= img.size();
+        const std::string& j = rs.extra_json;
+        size_t at = j.find("\"lens_weights_per_generation\"");
+        ASSERT_NE(at, std::string::npos);
+        std::vector<std::vector<double>> gens;
+        for (size_t p = j.find("[[", at); p != std::string::npos && p < j.find("]]", at) + 1;) {
+            p = j.find('[', p + 1);
+            if (p == std::string::npos || p > j.find("]]", at)) break;
+            std::vector<double> w(3);
+            std::sscanf(j.c_str() + p, "[%lf, %lf, %lf]", &w[0], &w[1], &w[2]);
+            gens.push_back(w);
+        }
+        std::printf("%s: mean %.4f, %zu generations, weights first %.3f/%.3f/%.3f last %.3f/%.3f/%.3f\n", integ, mean,
+                    gens.size(), gens.front()[0], gens.front()[1], gens.front()[2], gens.back()[0], gens.back()[1],
+                    gens.back()[2]);
+        EXPECT_NEAR(mean, 2.0, 0.04) << integ;
+        ASSERT_GE(gens.size(), 2u) << integ;
+        double moved = 0;
+        for (const auto& w : gens) {
+            EXPECT_NEAR(w[0] + w[1] + w[2], 1.0, 1e-4) << integ;
+            for (double x : w) EXPECT_GE(x, 0.02 - 1e-5) << integ;
+            for (int k = 0; k < 3; ++k) moved = std::max(moved, std::fabs(w[k] - 1 / 3.0));
+        }
+        EXPECT_GT(moved, 0.05) << integ;
+    }
+}
+
 // mlt refuses what its path space does not hold (a sky, paths over 65
 // vertices) with one line naming it.
 TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {

@@ -96,7 +96,8 @@ static const char* kUsage =
     "  --perturb-share P     mlt: probability of a perturbation (lens, caustic or multi-chain) for a path one can\n"
     "                        move, else a bidirectional mutation; 0: bidirectional alone, 1: perturbations alone [0.5]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
-    "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]\n"
+    "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]; erpt, mlt: the same for\n"
+    "                        three lens-perturbation sizes (0: the middle one alone)\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
     "Ctrl-C stops the render and still writes the image so far.\n";
 

@@ -28,6 +28,57 @@ namespace mlt {
 
 namespace {
 
+// A perturbation's three sizes as D-kernels (kernels/integrators/lens.h): the
+// lens offset's outer radius or the caustic angle's bound. Weights adapted per
+// generation by pmc's rule when --adapt-rate > 0 (Lai et al. 2007), else the
+// middle size alone (as before); counters at `at` in the chain kernels' stats.
+struct SizeFamily {
+    const char* name;
+    int at;
+    std::vector<double> start;
+    KindTotals total[3];
+    std::vector<std::vector<double>> history;  // the first device's weights per generation
+
+    SizeFamily(const char* n, int a, bool adapt)
+        : name(n), at(a), start(adapt ? std::vector<double>{1 / 3.0, 1 / 3.0, 1 / 3.0} : std::vector<double>{0, 1, 0}) {}
+    static cl_float4 cdf(const std::vector<double>& w) { return {{(float)w[0], (float)(w[0] + w[1]), 1.0f, 0.0f}}; }
+    // One generation's counters: next weights (w unchanged unless adapting).
+    void update(const cl_uint* cs, unsigned L, bool record, const RenderSettings& st, std::vector<double>& w) {
+        std::vector<KindTotals> g(3);
+        for (int k = 0; k < 3; ++k) {
+            g[k].proposed = cs[at + 3 * k];
+            g[k].accepted = cs[at + 3 * k + 1];
+            g[k].sum_jump2 = (double)cs[at + 3 * k + 2] / 64.0 * (double)L;
+            total[k].add(g[k]);
+        }
+        if (record) history.push_back(w);
+        if (st.adapt_rate > 0) w = adapt_weights(w, g, st.adapt_rate, st.weight_floor);
+    }
+    void json(std::ostream& o, const double sizes[3]) const {
+        o << ",\n  \"" << name << "_sizes\": [";
+        for (int k = 0; k < 3; ++k) {
+            const KindTotals& t = total[k];
+            o << (k ? ", " : "") << "{\"size\": " << sizes[k] << ", \"proposed\": " << t.proposed
+              << ", \"acceptance\": " << (t.proposed > 0 ? t.accepted / t.proposed : 0.0)
+              << ", \"mean_credited_jump2\": " << (t.proposed > 0 ? t.sum_jump2 / t.proposed : 0.0) << "}";
+        }
+        o << "],\n  \"" << name << "_weights_per_generation\": [";
+        for (size_t g = 0; g < history.size(); ++g)
+            o << (g ? ", " : "") << "[" << history[g][0] << ", " << history[g][1] << ", " << history[g][2] << "]";
+        o << "]";
+    }
+    std::string text(const char* what) const {
+        if (history.empty()) return "";
+        const std::vector<double>& w = history.back();
+        double a[3];
+        for (int k = 0; k < 3; ++k) a[k] = total[k].proposed > 0 ? total[k].accepted / total[k].proposed : 0.0;
+        char b[240];
+        std::snprintf(b, sizeof b, "  %s: weights %.3f / %.3f / %.3f after %zu generations, acceptance %.3f / %.3f / %.3f\n",
+                      what, w[0], w[1], w[2], history.size(), a[0], a[1], a[2]);
+        return b;
+    }
+};
+
 // What differs between the two integrators on this driver.
 struct EnergyChains {
     const char* name;
@@ -64,6 +115,9 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     while (nkinds < 4 && cfg.kinds[nkinds]) ++nkinds;
     unsigned long long immobile = 0;
     std::vector<long long> chains_history;
+    if (!(st.weight_floor >= 0 && st.weight_floor * 3 < 1)) throw InputError("--weight-floor must be in [0, 1/3) here");
+    const bool adapt = st.adapt_rate > 0;
+    SizeFamily lens_f("lens", 14, adapt), angle_f("angle", 23, adapt);  // lens.h LENS_STATS, ANGLE_STATS
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         SceneInfo si = make_scene_info(scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
@@ -81,7 +135,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
         Buffer film_b = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
         Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "seed energies");
         Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(14 * sizeof(cl_uint), nullptr, "chain counters");
+        Buffer stats = dev.alloc(32 * sizeof(cl_uint), nullptr, "chain counters");
         size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
         Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
         // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
@@ -94,6 +148,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
         std::mt19937 rng(key.k0 ^ (key.k1 * 2654435761u));
         std::vector<float> e(npix), host(npix * 3);
         std::vector<double> ed_in(npix);
+        std::vector<double> lens_w = lens_f.start, angle_w = angle_f.start;
         for (bool first = true;; first = false) {
             if (!first && sh.out_of_time(st)) break;  // at least one generation per device
             unsigned long long g = next.fetch_add(1);
@@ -137,10 +192,13 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
                 set_arg(kc, j++, chain_seed);
                 set_arg(kc, j++, (cl_uint)g);
                 if (cfg.replay) set_arg(kc, j++, (cl_float)st.perturb_share);
+                set_arg(kc, j++, SizeFamily::cdf(lens_w));
+                set_arg(kc, j++, SizeFamily::cdf(angle_w));
+                set_arg(kc, j++, (cl_float)st.jump_cap);
                 dev.run(kc, list.size());
             }
             dev.read(film_b, host.data(), host.size() * sizeof(float));
-            cl_uint r = 0, cs[14] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+            cl_uint r = 0, cs[32] = {0};
             dev.read(rays, &r, sizeof r);
             dev.read(stats, cs, sizeof cs);
             dev.fill_zero(film_b);
@@ -161,6 +219,8 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
                 kinds[k].jump += (double)cs[jump_at[k]] / 1024.0 * (double)L;
             }
             immobile += cs[2];
+            lens_f.update(cs, L, di == 0, st, lens_w);
+            angle_f.update(cs, L, di == 0, st, angle_w);
             sh.longest_run = std::max(sh.longest_run, (unsigned)cs[4]);
             if (di == 0) chains_history.push_back((long long)list.size());
         }
@@ -198,7 +258,16 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
       << ",\n  \"kinds\": [" << kj.str() << "],\n  \"chains_unevaluable\": " << immobile
-      << ",\n  \"chains_per_generation\": [";
+      ;
+    {
+        // lens.h lens_r2_size (pixels) and caustic_t2_size (radians)
+        double m = std::max(scene.camera.width, scene.camera.height);
+        const double r2[3] = {std::max(1.0, 0.0125 * m), std::max(2.0, 0.05 * m), std::max(4.0, 0.2 * m)};
+        const double t2[3] = {0.025, 0.1, 0.4};
+        lens_f.json(o, r2);
+        angle_f.json(o, t2);
+    }
+    o << ",\n  \"chains_per_generation\": [";
     for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
     o << "]";
     rs.extra_json = o.str();
@@ -206,6 +275,11 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     std::snprintf(buf, sizeof buf, "%s: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n  ",
                   cfg.name, passes, sh.chains_total, cfg.state_bytes, sh.longest_run);
     rs.extra_text = buf + kt.str() + "\n";
+    if (adapt) {
+        rs.extra_text += lens_f.text("lens sizes (1/4, 1, 4 x 5% of the image)");
+        if (angle_f.total[0].proposed + angle_f.total[1].proposed + angle_f.total[2].proposed > 0)
+            rs.extra_text += angle_f.text("angle sizes (0.025, 0.1, 0.4 rad)");
+    }
     double sum = 0;
     for (double v : sh.film) sum += v;
     if (err.empty() && passes > 0 && !(sum > 0))

@@ -8,7 +8,10 @@
  *   reads: scene, seeds, starts; writes: film, ray_count, stats (accepted,
  *   proposed, chains that could not evaluate their seed, summed per-chain
  *   mean jump in pixels x 1024 of the accepted moves, longest run of
- *   rejections; then accepted, proposed and jump of caustic perturbations). */
+ *   rejections; then accepted, proposed and jump of caustic perturbations;
+ *   from LENS_STATS, per lens size: proposed, accepted, sum of a jump^2; from
+ *   ANGLE_STATS the same for the caustic angle's sizes). The perturbations'
+ *   sizes are drawn per step from lens_cdf and angle_cdf (lens.h). */
 #include "lens.h"
 
 __kernel void erpt_seed(SCENE_PARAMS, __global float* film, __global PathState* seeds, __global float* energy,
@@ -31,13 +34,13 @@ __kernel void erpt_seed(SCENE_PARAMS, __global float* film, __global PathState* 
 
 __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global PathState* seeds,
                           const __global uint* starts, __global uint* ray_count, __global uint* stats, uint count,
-                          uint steps, float ed, uint seed, uint gen) {
+                          uint steps, float ed, uint seed, uint gen, float4 lens_cdf, float4 angle_cdf,
+                          float jump_cap) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
     PathState x = seeds[starts[id]];
     uint rays = 0;
-    float r2 = lens_r2(&s);
     int caustic = ps_kind(&x) == PS_CAUSTIC;
     float ux, uy;
     float3 fx = ps_eval_self(&s, &x, &ux, &uy, &rays);
@@ -56,15 +59,18 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
     }
     uint acc = 0, run = 0, longest = 0;
     float jump = 0.0f;
+    uint lprop[LENS_SIZES] = {0, 0, 0}, lacc[LENS_SIZES] = {0, 0, 0};
+    float ljump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
     for (uint l = 0; l < steps; ++l) {
         Rand4 r = rng4(seed, gen, id, l, 0u, 0x6c656e73u);
         float vx, vy;
         float3 fy, w2 = w;
+        int size = lens_pick(caustic ? angle_cdf : lens_cdf, uint_to_unit(r.w));
         if (caustic) {
-            w2 = caustic_dir(w, uint_to_unit(r.x), uint_to_unit(r.y));
+            w2 = caustic_dir(w, caustic_t2_size(size), uint_to_unit(r.x), uint_to_unit(r.y));
             fy = caustic_eval(&s, &x, w2, &vx, &vy, &rays);
         } else {
-            float2 off = lens_offset(LENS_R1, r2, uint_to_unit(r.x), uint_to_unit(r.y));
+            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), uint_to_unit(r.x), uint_to_unit(r.y));
             vx = ux + off.x;
             vy = uy + off.y;
             fy = lens_eval(&s, &x, vx, vy, &rays) * x.suffix.xyz;
@@ -74,7 +80,10 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
         float a = fmin(1.0f, Fy / Fx);
         if (a > 0.0f) film_splat(film, info, vx, vy, fy * (dep * a / Fy));
         if (a < 1.0f) film_splat(film, info, ux, uy, fx * (dep * (1.0f - a) / Fx));
+        ++lprop[size];
+        lens_credit(ljump2, size, a, length((float2)(vx - ux, vy - uy)), jump_cap);
         if (uint_to_unit(r.z) < a) {
+            ++lacc[size];
             jump += length((float2)(vx - ux, vy - uy));
             ux = vx; uy = vy; fx = fy; Fx = Fy; w = w2;
             ++acc;
@@ -90,4 +99,11 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
     atomic_add(stats + k + 1, steps);
     atomic_add(stats + (caustic ? 7 : 3), (uint)(jump * 1024.0f / (float)max(1u, steps)));
     atomic_max(stats + 4, longest);
+    /* a chain makes one kind of perturbation: its counters go to the lens or the angle sizes */
+    int base = caustic ? ANGLE_STATS : LENS_STATS;
+    for (int k = 0; k < LENS_SIZES; ++k) {
+        atomic_add(stats + base + 3 * k, lprop[k]);
+        atomic_add(stats + base + 3 * k + 1, lacc[k]);
+        atomic_add(stats + base + 3 * k + 2, (uint)(ljump2[k] * 64.0f / (float)steps));
+    }
 }

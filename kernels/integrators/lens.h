@@ -39,6 +39,28 @@ static inline float lens_r2(const Scene* s) {
     return fmax(2.0f, 0.05f * (float)max(s->info->camera.width, s->info->camera.height));
 }
 
+/* The lens perturbation as D-kernels of three sizes (PMC-ERPT, Lai et al.
+ * 2007): outer radii of 1/4, 1 and 4 times lens_r2's share of the image
+ * (at least 1, 2 and 4 pixels), picked per step by the generation's weights
+ * (cdf: their running sums); the host adapts the weights between generations.
+ * Each size is symmetric and the pick does not depend on the path, so the
+ * mixture keeps F invariant. */
+#define LENS_SIZES 3
+static inline float lens_r2_size(const Scene* s, int k) {
+    float m = (float)max(s->info->camera.width, s->info->camera.height);
+    return k == 0 ? fmax(1.0f, 0.0125f * m) : (k == 1 ? fmax(2.0f, 0.05f * m) : fmax(4.0f, 0.2f * m));
+}
+static inline int lens_pick(float4 cdf, float u) { return u < cdf.x ? 0 : (u < cdf.y ? 1 : 2); }
+
+/* Statistics of lens size k for the adaptation, at stats[base + 3k ..]:
+ * proposed, accepted (counted by the caller), and the per-chain sum of
+ * a min(jump, cap)^2 over the chain's steps (x 64, summed over chains). */
+#define LENS_STATS 14
+static inline void lens_credit(float* jump2, int k, float a, float jump, float cap) {
+    float j = fmin(jump, cap);
+    jump2[k] += a * j * j;
+}
+
 static inline int ps_kind(const PathState* x) { return as_int(x->u.w) & 15; }
 static inline int ps_m(const PathState* x) { return (as_int(x->u.w) >> 4) & 15; }
 static inline int ps_lobes(const PathState* x) { return as_int(x->u.w) >> 8; }
@@ -162,8 +184,13 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
 #define CAUSTIC_T1 1e-4f
 #define CAUSTIC_T2 0.1f
 
-static inline float3 caustic_dir(float3 w, float u1, float u2) {
-    float th = CAUSTIC_T2 * exp(-log(CAUSTIC_T2 / CAUSTIC_T1) * u1);
+/* The angle's upper bound as three D-kernel sizes (1/4, 1, 4 x CAUSTIC_T2),
+ * picked and adapted as the lens sizes are (ANGLE_STATS: their counters). */
+#define ANGLE_STATS 23
+static inline float caustic_t2_size(int k) { return k == 0 ? 0.25f * CAUSTIC_T2 : (k == 1 ? CAUSTIC_T2 : 4.0f * CAUSTIC_T2); }
+
+static inline float3 caustic_dir(float3 w, float t2, float u1, float u2) {
+    float th = t2 * exp(-log(t2 / CAUSTIC_T1) * u1);
     float c, sn = mlt_sincos(6.28318530717958647692f * u2, &c);
     float3 t, b;
     make_frame(w, &t, &b);

@@ -12,7 +12,10 @@
  *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
  *   film jump x 1024; [5, 6, 7] the same for lens perturbations, [8, 9, 10]
  *   for caustic perturbations, [11, 12, 13] for multi-chain ones; [2] chains whose seed did not replay; [4] the
- *   longest run of rejections). */
+ *   longest run of rejections; from LENS_STATS, per lens size: proposed,
+ *   accepted, sum of a jump^2; from ANGLE_STATS the same for the angle sizes
+ *   of the caustic and multi-chain perturbations). Film offsets draw their
+ *   size per step from lens_cdf, angles from angle_cdf (lens.h). */
 #include "mlt.h"
 
 #define MLT_SEED_STREAM 0x6d6c7473u
@@ -34,7 +37,7 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_
 
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
                          __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
-                         uint gen, float share) {
+                         uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
@@ -64,7 +67,11 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         atomic_inc(stats + 2);
         return;
     }
-    float dep = ed / (float)steps, r2 = lens_r2(&s);
+    float dep = ed / (float)steps;
+    uint lprop[LENS_SIZES] = {0, 0, 0}, lacc[LENS_SIZES] = {0, 0, 0};
+    float ljump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
+    uint aprop[LENS_SIZES] = {0, 0, 0}, aacc[LENS_SIZES] = {0, 0, 0};
+    float ajump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
     uint acc[4] = {0, 0, 0, 0}, prop[4] = {0, 0, 0, 0}, run = 0, longest = 0;
     float jump[4] = {0.0f, 0.0f, 0.0f, 0.0f};
     for (uint l = 0; l < steps; ++l) {
@@ -82,15 +89,23 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         float2 uy;
         float3 cy = (float3)(0.0f);
         float a, Ly;
+        int size = -1, asize = -1;
         if (kind == 1) {
-            float2 off = lens_offset(LENS_R1, r2, q.y, q.z);
+            float4 q2 = mv_rand(&r);
+            size = lens_pick(lens_cdf, q2.z);
+            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), q.y, q.z);
             a = mv_lens(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &rays);
         } else if (kind == 2) {
-            a = mv_caustic(&s, xv, K, code, ux, q.y, q.z, z, &y, &uy, &cy, &rays);
+            asize = lens_pick(angle_cdf, q.w);
+            float4 q2 = mv_rand(&r);
+            a = mv_caustic(&s, xv, K, code, ux, caustic_t2_size(asize), q.y, q.z, z, &y, &uy, &cy, &rays);
+            q.w = q2.x;  /* the acceptance's number (q.w picked the size) */
         } else if (kind == 3) {
             float4 q2 = mv_rand(&r);
-            float2 off = lens_offset(LENS_R1, r2, q.y, q.z);
-            a = mv_mchain(&s, xv, K, code, ux, off, q2.x, q2.y, z, &y, &uy, &cy, &rays);
+            size = lens_pick(lens_cdf, q2.z);
+            asize = lens_pick(angle_cdf, q2.w);
+            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), q.y, q.z);
+            a = mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays);
         } else {
             int dl, dm;
             a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
@@ -98,10 +113,20 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         float Fy = luminance(cy);
         if (!(Fy > 0.0f) || !isfinite(Fy)) a = 0.0f;
         ++prop[kind];
+        if (size >= 0) {
+            ++lprop[size];
+            lens_credit(ljump2, size, a, length(uy - ux), jump_cap);
+        }
+        if (asize >= 0) {
+            ++aprop[asize];
+            lens_credit(ajump2, asize, a, length(uy - ux), jump_cap);
+        }
         if (a > 0.0f) film_splat(film, info, uy.x, uy.y, cy * (dep * a / Fy));
         if (a < 1.0f) film_splat(film, info, ux.x, ux.y, cx * (dep * (1.0f - a) / Fx));
         if (a > 0.0f && q.w < a) {
             jump[kind] += length(uy - ux);
+            if (size >= 0) ++lacc[size];
+            if (asize >= 0) ++aacc[asize];
             mv_commit(xv, K, &y);
             K = y.K;
             ux = uy;
@@ -129,4 +154,12 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         atomic_add(stats + at_jump[k], (uint)(jump[k] * 1024.0f / (float)steps));
     }
     atomic_max(stats + 4, longest);
+    for (int k = 0; k < LENS_SIZES; ++k) {
+        atomic_add(stats + LENS_STATS + 3 * k, lprop[k]);
+        atomic_add(stats + LENS_STATS + 3 * k + 1, lacc[k]);
+        atomic_add(stats + LENS_STATS + 3 * k + 2, (uint)(ljump2[k] * 64.0f / (float)steps));
+        atomic_add(stats + ANGLE_STATS + 3 * k, aprop[k]);
+        atomic_add(stats + ANGLE_STATS + 3 * k + 1, aacc[k]);
+        atomic_add(stats + ANGLE_STATS + 3 * k + 2, (uint)(ajump2[k] * 64.0f / (float)steps));
+    }
 }

@@ -779,14 +779,14 @@ static inline float3 mv_caustic_eval(const Scene* s, const PathView* x, int m, f
  * turned by a 1/theta angle (caustic_dir, symmetric), the chain retraced and
  * the camera's view of where it lands; acceptance min(1, W(y) / W(x)) of the
  * light-tracing weights (lens.h derives it for erpt's state). */
-static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, int K, int m, float2 ux, float u1,
-                               float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y, uint* rays) {
+static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, int K, int m, float2 ux, float t2,
+                               float u1, float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y, uint* rays) {
     PathView xs = mv_self(xv, K);
     float3 lp = pv_get(&xs, K).p, w = normalize(pv_get(&xs, K - 1).p - lp);
     float2 u0;
     float Wx = luminance(mv_caustic_eval(s, &xs, m, w, z, &u0, rays));
     if (!(Wx > 0.0f) || !isfinite(Wx)) return 0.0f;
-    *col_y = mv_caustic_eval(s, &xs, m, caustic_dir(w, u1, u2), z, uy, rays);
+    *col_y = mv_caustic_eval(s, &xs, m, caustic_dir(w, t2, u1, u2), z, uy, rays);
     float Wy = luminance(*col_y);
     y->x = xv; y->z = z; y->l = 0; y->na = K - 1; y->m = K; y->K = K;
     y->fl_l = 0;
@@ -827,7 +827,8 @@ static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1,
  * the vertex after it (or X the light end). The move is symmetric in the
  * coordinates of mv_mchain_value: a = min(1, F(y)/F(x)) in them. */
 static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, int K, int code, float2 ux, float2 off,
-                              float u1, float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y, uint* rays) {
+                              float t2, float u1, float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y,
+                              uint* rays) {
     Camera c = s->info->camera;
     int m1 = code & 15, m2 = code >> 4, n = m1 + m2 + 2;
     PathView xs = mv_self(xv, K);
@@ -865,7 +866,7 @@ static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, in
         if (i == m1) {
             /* D: the turned direction, on the side its lobe allows (bd_eval checks it) */
             z[i].flags = 0;
-            d = caustic_dir(wd, u1, u2);
+            d = caustic_dir(wd, t2, u1, u2);
             o = offset_ray_origin(z[i].p, dot(d, z[i].ng) > 0.0f ? z[i].ng : -z[i].ng, s->info->scene_center.w);
             continue;
         }
