@@ -4,8 +4,10 @@
 // integrators).
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 #include "common.h"
+#include "gltf_writer.h"
 #include "gpu_scene.h"
 
 using namespace mlt;
@@ -187,6 +189,46 @@ TEST(Mlt, AdaptedLensSizesKeepTheFurnace) {
         }
         EXPECT_GT(moved, 0.05) << integ;
     }
+}
+
+// Paths through a point light and a spot (a light end of no area the camera
+// side can never hit: only splits that sample the light reach it) over a
+// diffuse floor and a metal wall: with a glossy wall (roughness 0.3) mlt's
+// mean is the path tracer's within 5% (b from seeds: observed within 2%);
+// with a mirror wall light from the delta light off the delta mirror onto
+// the floor is a path only light tracing samples, and mlt must agree with
+// bdpt within 5% (the path tracer misses it: bdpt_test.cpp).
+TEST(Mlt, PointAndSpotLights) {
+    mlt_test::ensure_tmp_dir();
+    for (int mirror_wall = 0; mirror_wall < 2; ++mirror_wall)
+        for (int kind = 0; kind < 2; ++kind) {
+            MiniGltf g;
+            int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+            int metal = g.add_material("[0.9,0.9,0.9,1]", "1", mirror_wall ? "0" : "0.3");
+            g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);
+            g.add_quad({-2, 0, -2}, {2, 0, -2}, {2, 3, -2}, {-2, 3, -2}, {0, 0, 1}, metal);
+            g.set_camera({0, 1, 4}, 0.9f);
+            const float s = 0.7071068f;
+            if (kind == 0) g.set_punctual_light({0.5f, 1.5f, 0}, {0, 0, 0, 1}, 20);
+            if (kind == 1) g.set_punctual_light({0, 2.5f, 0}, {-s, 0, 0, s}, 40, 0.6f);  // pointing down
+            std::string path = mlt_test::tmp_path("mlt_punctual_" + std::to_string(mirror_wall) + std::to_string(kind) + ".gltf");
+            std::ofstream(path) << g.json();
+            auto ls = mlt_test::load(path, 24, 24);
+            RenderSettings st;
+            st.max_depth = 6;
+            st.spp = 2048;
+            st.integrator = mirror_wall ? "bdpt" : "pt";
+            double ref = mlt_test::mean_luminance(mlt_test::render_image(ls, st));
+            ASSERT_GT(ref, 0);
+            st.integrator = "mlt";
+            st.spp = 4096;
+            auto img = mlt_test::render_image(ls, st);
+            ASSERT_TRUE(mlt_test::all_finite(img));
+            double lum = mlt_test::mean_luminance(img);
+            std::printf("[%s wall, light kind %d] mlt %.5f vs %s %.5f (%+.2f%%)\n", mirror_wall ? "mirror" : "glossy",
+                        kind, lum, mirror_wall ? "bdpt" : "pt", ref, 100 * (lum / ref - 1));
+            EXPECT_NEAR(lum / ref, 1.0, 0.05) << "light kind " << kind << (mirror_wall ? ", mirror" : ", glossy");
+        }
 }
 
 // mlt refuses what its path space does not hold (a sky, paths over 65
