@@ -181,19 +181,27 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     std::vector<double> ref_blocks = cells_of(ref_img, w, h, BLOCK), var_blocks = ref_variance(ref_var_img, w, h, BLOCK);
     double ref_mean = mlt_test::mean_luminance(ref_img), ref_mean_var = 0;
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
+    // mlt also with each kind of move alone: "mlt:0" the bidirectional mutation alone (perturb share 0),
+    // "mlt:1" the perturbations alone (share 1: paths none moves stay; the seeds supply ergodicity, as in erpt).
+    for (const char* name : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt", "mlt:0", "mlt:1"}) {
+        std::string integ = name;
+        st.perturb_share = 0.5;
+        if (integ.rfind("mlt:", 0) == 0) {
+            st.perturb_share = std::atof(integ.c_str() + 4);
+            integ = "mlt";
+        }
         st.integrator = integ;
         Runs x = render_runs(ls, st, w, h);
         double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));
         double t_mean = (x.image_mean - ref_mean) / std::sqrt(own + ref_mean_var);
-        Verdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, std::string(integ) != "pssmlt" && std::string(integ) != "mmlt");
+        Verdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, integ != "pssmlt" && integ != "mmlt");
         std::printf("[%s %s] mean %+.2f%% of the reference (t %.2f, %.0f uniform spp per run); %zu blocks: sum t^2 "
                     "%.1f (p %.3g), max |t| %.2f (p %.3g)\n",
-                    c.name, integ, 100 * (x.image_mean / ref_mean - 1), t_mean, x.uniform_spp, ref_blocks.size(), v.sum_t2,
+                    c.name, name, 100 * (x.image_mean / ref_mean - 1), t_mean, x.uniform_spp, ref_blocks.size(), v.sum_t2,
                     v.p_sum, v.max_t, v.p_max);
-        EXPECT_LT(std::fabs(t_mean), 5.0) << integ << ": the image mean";
-        EXPECT_GT(v.p_sum, 1e-4) << integ << ": a bias over a region of blocks";
-        EXPECT_GT(v.p_max, 1e-4) << integ << ": a block far from the reference";
+        EXPECT_LT(std::fabs(t_mean), 5.0) << name << ": the image mean";
+        EXPECT_GT(v.p_sum, 1e-4) << name << ": a bias over a region of blocks";
+        EXPECT_GT(v.p_max, 1e-4) << name << ": a block far from the reference";
     }
 }
 

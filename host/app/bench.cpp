@@ -409,8 +409,8 @@ int run_bench(const BenchSettings& b) {
                 mlt_acc[0] = mix.acceptance[0];
                 mlt_acc[1] = mix.acceptance[1];
                 mlt_bytes = mix.bytes_per_chain;
-                std::printf("mlt mutations/s: %.3g (bidirectional and lens, half each where the lens can move the path: "
-                            "acceptance %.3f / %.3f); bidirectional alone %.3g; %zu bytes per chain\n",
+                std::printf("mlt mutations/s: %.3g (bidirectional mutations and perturbations, half each where one can move "
+                            "the path: acceptance bidirectional %.3f, lens %.3f); bidirectional alone %.3g; %zu bytes per chain\n",
                             mlt_mps, mlt_acc[0], mlt_acc[1], mlt_bidir_mps, mlt_bytes);
             } else {
                 std::printf("mlt: not run (the scene has a sky or distant light, or max depth > 64)\n");
