@@ -51,12 +51,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     float2 ux;
     float3 cx;      /* x's colour (largest channel 1) and the log of its scale */
     float Lx = 0.0f;
-    int K = 0;
-    {
-        BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
-        if (!(mv_seed(&s, (int)starts[id], &rs, z, w, a, &ux, &K, &rays) > 0.0f)) K = 0;
-        for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
-    }
+    int K = mv_seed_into(&s, (int)starts[id], &rs, z, xv, &ux, &rays);
     if (K > 0) {
         PathView xs = mv_self(xv, K);
         cx = mv_colour(&s, &xs, &Lx);

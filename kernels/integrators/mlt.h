@@ -1004,4 +1004,15 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
     return sum;
 }
 
+/* Candidate pix's seed (mv_seed, from the same numbers r) written into a
+ * slot's vertices xv; returns its length K (0: no seed path). */
+static inline int mv_seed_into(const Scene* s, int pix, MvRng* r, BdVertex* z, __global LightVertex* xv, float2* u,
+                               uint* rays) {
+    BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+    int K = 0;
+    if (!(mv_seed(s, pix, r, z, w, a, u, &K, rays) > 0.0f)) return 0;
+    for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
+    return K;
+}
+
 #endif

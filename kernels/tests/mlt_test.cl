@@ -20,14 +20,10 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
     o[2] = o[3] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
-    int K = 0;
     float2 ux;
-    {
-        BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
-        MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
-        if (!(mv_seed(&s, id, &rs, z, w, a, &ux, &K, &rays) > 0.0f)) return;
-        for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
-    }
+    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    if (K == 0) return;
     for (uint t = 0; t < 16; ++t) {
         MvRng r = {seed, 1u, (uint)id, 1u + t, 0u, 0x6d6c7463u};
         PathView y;
@@ -78,14 +74,10 @@ __kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __glob
     o[6] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
-    int K = 0;
     float2 ux;
-    {
-        BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
-        MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
-        if (!(mv_seed(&s, id, &rs, z, w, a, &ux, &K, &rays) > 0.0f)) return;
-        for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
-    }
+    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int m = mv_caustic_m(&xs);
     if (m < 0) return;
