@@ -27,11 +27,12 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_
     int npix = info->camera.width * info->camera.height;
     if (pix >= npix) return;
     MvRng r = {seed, gen, (uint)pix, 0u, 0u, MLT_SEED_STREAM};
-    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS];
+    PathView a;
     float2 u;
     int K;
     uint rays = 0;
-    energy[pix] = mv_seed(&s, pix, &r, z, w, a, &u, &K, &rays);
+    energy[pix] = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &rays);
     atomic_add(ray_count, rays);
 }
 

@@ -93,13 +93,19 @@ static inline BdVertex mv_unpack(LightVertex lv) {
 typedef struct {
     const __global LightVertex* x;  /* x's y1 at x[0] */
     const BdVertex* z;
+    const BdVertex* w;              /* a seed's view (x unused): y1 .. yl = z[0 .. l-1], then w[K - i] (na = 0) */
     int l, na, m, K;
     int fl_l, fl_r;
 } PathView;
 
 static inline BdVertex pv_get(const PathView* v, int i) {
-    if (i > v->l && i <= v->l + v->na) return v->z[i - v->l - 1];
-    BdVertex b = mv_unpack(v->x[i <= v->l ? i - 1 : v->m + (i - v->l - v->na - 1) - 1]);
+    BdVertex b;
+    if (v->w) {
+        b = i <= v->l ? v->z[i - 1] : v->w[v->K - i];
+    } else {
+        if (i > v->l && i <= v->l + v->na) return v->z[i - v->l - 1];
+        b = mv_unpack(v->x[i <= v->l ? i - 1 : v->m + (i - v->l - v->na - 1) - 1]);
+    }
     if (i == v->l) b.flags = v->fl_l;
     if (i == v->l + v->na + 1) b.flags = v->fl_r;
     return b;
@@ -575,7 +581,7 @@ static inline float mv_pert_sel(const PathView* pv, float share) {
 /* The whole path as a view. */
 static inline PathView mv_self(const __global LightVertex* xv, int K) {
     PathView v;
-    v.x = xv; v.z = 0; v.l = K; v.na = 0; v.m = K + 1; v.K = K;
+    v.x = xv; v.z = 0; v.w = 0; v.l = K; v.na = 0; v.m = K + 1; v.K = K;
     v.fl_l = K >= 1 ? xv[K - 1].pad0 : 0;
     v.fl_r = 0;
     return v;
@@ -594,7 +600,7 @@ static inline void pv_set_flags(PathView* pv, BdVertex* z, int i, int flags) {
  * sampling fails or the connection is blocked. */
 static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K, int l, int m, int na, int j,
                            float4 box, MvRng* r, BdVertex* z, PathView* y, float2* u, uint* rays) {
-    y->x = xv; y->z = z; y->l = l; y->na = na; y->m = m;
+    y->x = xv; y->z = z; y->w = 0; y->l = l; y->na = na; y->m = m;
     y->K = K - (m - l - 1) + na;
     y->fl_l = l >= 1 ? xv[l - 1].pad0 : 0;
     y->fl_r = m <= K ? xv[m - 1].pad0 : 0;
@@ -705,7 +711,7 @@ static inline float mv_lens(const Scene* s, const __global LightVertex* xv, int 
     float2 v = ux + off;
     *uy = v;
     if (!(v.x >= 0.0f && v.x < (float)c.width && v.y >= 0.0f && v.y < (float)c.height)) return 0.0f;
-    y->x = xv; y->z = z; y->l = 0; y->na = m + 1; y->m = m + 2; y->K = K;
+    y->x = xv; y->z = z; y->w = 0; y->l = 0; y->na = m + 1; y->m = m + 2; y->K = K;
     y->fl_l = 0;
     y->fl_r = m + 2 <= K ? xv[m + 1].pad0 : 0;
     float3 o, d = camera_ray(c, v.x, v.y, &o);
@@ -788,7 +794,7 @@ static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, i
     if (!(Wx > 0.0f) || !isfinite(Wx)) return 0.0f;
     *col_y = mv_caustic_eval(s, &xs, m, caustic_dir(w, t2, u1, u2), z, uy, rays);
     float Wy = luminance(*col_y);
-    y->x = xv; y->z = z; y->l = 0; y->na = K - 1; y->m = K; y->K = K;
+    y->x = xv; y->z = z; y->w = 0; y->l = 0; y->na = K - 1; y->m = K; y->K = K;
     y->fl_l = 0;
     y->fl_r = xv[K - 1].pad0;
     return (Wy > 0.0f && isfinite(Wy)) ? fmin(1.0f, Wy / Wx) : 0.0f;
@@ -852,7 +858,7 @@ static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, in
     float2 v = ux + off;
     *uy = v;
     if (!(v.x >= 0.0f && v.x < (float)c.width && v.y >= 0.0f && v.y < (float)c.height)) return 0.0f;
-    y->x = xv; y->z = z; y->l = 0; y->na = n < K ? n : K; y->m = y->na + 1; y->K = K;
+    y->x = xv; y->z = z; y->w = 0; y->l = 0; y->na = n < K ? n : K; y->m = y->na + 1; y->K = K;
     y->fl_l = 0;
     y->fl_r = n < K ? xv[n].pad0 : 0;
     float3 o, d = camera_ray(c, v.x, v.y, &o);
@@ -910,32 +916,36 @@ static inline void mv_commit(__global LightVertex* xv, int K, const PathView* y)
  * R(x_j) / n (mv_ratio, P_s = 1/n); the energy is the sum over the splits
  * over P(K), and one x_j is kept in a (ordered y1 .. yK), picked with
  * probability proportional to its share. Film density 1 in its pixel. 0 if
- * none. Deterministic in r, so a chain can replay it. */
+ * none. Deterministic in r, so a chain can replay it. The kept path is a
+ * view over the two walks (no third copy: private memory is scarce on GPUs). */
 static inline int mv_assemble(const Scene* s, const BdVertex* z, int nz, const BdVertex* w, int nw, int K, int j,
-                              BdVertex* a, float2* u, uint* rays) {
+                              PathView* a, float2* u, uint* rays) {
     int ns = K - j;
     if (j > nz || ns > nw) return 0;
-    for (int i = 0; i < j; ++i) a[i] = z[i];
-    for (int i = 0; i < ns; ++i) a[j + i] = w[ns - 1 - i];
+    a->x = 0; a->z = z; a->w = w;  /* y_i = w[K - i] for i > j: the light walk reversed */
+    a->l = j; a->na = 0; a->m = j + 1; a->K = K;
+    a->fl_l = j >= 1 ? z[j - 1].flags : 0;
+    a->fl_r = ns >= 1 ? w[ns - 1].flags : 0;
     if (j == 0) {
-        /* light tracing: the camera sees a[0] */
-        if (K > 1) a[0].flags = 0;
-        if (!(mv_camera_jacobian(s, &a[0], u) > 0.0f)) return 0;
-        return bd_visible(s, a[0].p, a[0].ng, s->info->camera.position.xyz, (float3)(0.0f), rays);
+        /* light tracing: the camera sees y1 */
+        if (K > 1) a->fl_r = 0;
+        BdVertex b = pv_get(a, 1);
+        if (!(mv_camera_jacobian(s, &b, u) > 0.0f)) return 0;
+        return bd_visible(s, b.p, b.ng, s->info->camera.position.xyz, (float3)(0.0f), rays);
     }
     if (ns == 0) {
-        if (!bd_nonzero(a[K - 1].le)) return 0;
-        a[K - 1].flags = PV_LIGHT;
+        if (!bd_nonzero(z[K - 1].le)) return 0;
+        a->fl_l = PV_LIGHT;
         return 1;
     }
-    /* the connection a[j-1] -- a[j]: both scatter smoothly there */
-    a[j - 1].flags = 0;
-    if (j < K - 1) a[j].flags = 0;
-    BdVertex b = a[j];
-    return bd_visible(s, a[j - 1].p, a[j - 1].ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays);
+    /* the connection y_j -- y_{j+1}: both scatter smoothly there */
+    a->fl_l = 0;
+    if (j < K - 1) a->fl_r = 0;
+    BdVertex c = pv_get(a, j), b = pv_get(a, j + 1);
+    return bd_visible(s, c.p, c.ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays);
 }
 
-static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVertex* w, BdVertex* a, float2* u,
+static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVertex* w, PathView* a, float2* u,
                             int* Kout, uint* rays) {
     Camera c = s->info->camera;
     int kmax = mv_maxv(s);
@@ -989,16 +999,14 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
     for (int j = 0; j <= K; ++j) {
         float2 uj = uc;
         if (!mv_assemble(s, z, nz, w, nw, K, j, a, &uj, rays)) continue;
-        PathView v;
-        v.x = 0; v.z = a; v.l = 0; v.na = K; v.m = K + 1; v.K = K; v.fl_l = v.fl_r = 0;
         float3 col;
-        float e = mv_ratio(s, &v, 0, K + 1, 1.0f, &col) / (n * prob);
+        float e = mv_ratio(s, a, 0, K + 1, 1.0f, &col) / (n * prob);
         if (!(e > 0.0f) || !isfinite(e)) continue;
         sum += e;
         if (g.x * sum < e) pick = j;
     }
     if (pick < 0) return 0.0f;
-    /* the kept split again, into a */
+    /* the kept split again, viewed by a */
     *u = uc;
     mv_assemble(s, z, nz, w, nw, K, pick, a, u, rays);
     return sum;
@@ -1008,10 +1016,14 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
  * slot's vertices xv; returns its length K (0: no seed path). */
 static inline int mv_seed_into(const Scene* s, int pix, MvRng* r, BdVertex* z, __global LightVertex* xv, float2* u,
                                uint* rays) {
-    BdVertex w[MV_MAX_VERTS], a[MV_MAX_VERTS];
+    BdVertex w[MV_MAX_VERTS];
+    PathView a;
     int K = 0;
-    if (!(mv_seed(s, pix, r, z, w, a, u, &K, rays) > 0.0f)) return 0;
-    for (int i = 0; i < K; ++i) xv[i] = mv_pack(&a[i]);
+    if (!(mv_seed(s, pix, r, z, w, &a, u, &K, rays) > 0.0f)) return 0;
+    for (int i = 1; i <= K; ++i) {
+        BdVertex v = pv_get(&a, i);
+        xv[i - 1] = mv_pack(&v);
+    }
     return K;
 }
 
