@@ -13,8 +13,11 @@ namespace {
 
 double furnace_mean_on_two_devices(const std::string& integrator, int spp, const std::string& extra = "") {
     mlt_test::ensure_tmp_dir();
-    std::string out = mlt_test::tmp_path("two_devices_" + integrator + ".exr");
-    std::string log = mlt_test::tmp_path("two_devices_" + integrator + ".log");
+    // Named after the test too: ctest -j2 ran PmcFurnace and PmcWeighsGenerationsBySeeds at once, and one
+    // removed the other's image before it was read.
+    std::string stem = "two_devices_" + integrator + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    std::string out = mlt_test::tmp_path(stem + ".exr");
+    std::string log = mlt_test::tmp_path(stem + ".log");
     std::remove(out.c_str());
     std::string cmd = std::string("POCL_DEVICES='pthread basic' MLT_CACHE_DIR=") + MLT_BINARY_DIR +
                       "/cl-cache POCL_CACHE_DIR=" + MLT_BINARY_DIR + "/pocl-cache timeout 300 " + MLT_BINARY_DIR +
