@@ -23,6 +23,7 @@
 #include "chain_render.h"
 #include "gpu_scene.h"
 #include "resample.h"
+#include "shared/sampling.h"
 
 namespace mlt {
 
@@ -260,10 +261,12 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
       << ",\n  \"kinds\": [" << kj.str() << "],\n  \"chains_unevaluable\": " << immobile
       ;
     {
-        // lens.h lens_r2_size (pixels) and caustic_t2_size (radians)
-        double m = std::max(scene.camera.width, scene.camera.height);
-        const double r2[3] = {std::max(1.0, 0.0125 * m), std::max(2.0, 0.05 * m), std::max(4.0, 0.2 * m)};
-        const double t2[3] = {0.025, 0.1, 0.4};
+        // the sizes the kernels use (shared/sampling.h): pixels and radians
+        double r2[3], t2[3];
+        for (int k = 0; k < 3; ++k) {
+            r2[k] = mlt_cl::lens_r2_size(scene.camera.width, scene.camera.height, k);
+            t2[k] = mlt_cl::caustic_t2_size(k);
+        }
         lens_f.json(o, r2);
         angle_f.json(o, t2);
     }

@@ -70,7 +70,7 @@ __kernel void erpt_chains(SCENE_PARAMS, __global float* film, const __global Pat
             w2 = caustic_dir(w, caustic_t2_size(size), uint_to_unit(r.x), uint_to_unit(r.y));
             fy = caustic_eval(&s, &x, w2, &vx, &vy, &rays);
         } else {
-            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), uint_to_unit(r.x), uint_to_unit(r.y));
+            float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), uint_to_unit(r.x), uint_to_unit(r.y));
             vx = ux + off.x;
             vy = uy + off.y;
             fy = lens_eval(&s, &x, vx, vy, &rays) * x.suffix.xyz;

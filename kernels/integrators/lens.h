@@ -34,21 +34,14 @@
 
 #define LENS_R1 0.1f  /* pixels: Veach's lower bound */
 
-static inline float lens_r2(const Scene* s) {
-    /* 5% of the larger image side, as small steps for redistribution, at least 2 pixels */
-    return fmax(2.0f, 0.05f * (float)max(s->info->camera.width, s->info->camera.height));
-}
-
-/* The lens perturbation as D-kernels of three sizes (PMC-ERPT, Lai et al.
- * 2007): outer radii of 1/4, 1 and 4 times lens_r2's share of the image
- * (at least 1, 2 and 4 pixels), picked per step by the generation's weights
- * (cdf: their running sums); the host adapts the weights between generations.
- * Each size is symmetric and the pick does not depend on the path, so the
- * mixture keeps F invariant. */
+/* The lens perturbation as D-kernels of three sizes (sampling.h
+ * lens_r2_size), picked per step by the generation's weights (cdf: their
+ * running sums); the host adapts the weights between generations. Each size
+ * is symmetric and the pick does not depend on the path, so the mixture keeps
+ * F invariant. */
 #define LENS_SIZES 3
-static inline float lens_r2_size(const Scene* s, int k) {
-    float m = (float)max(s->info->camera.width, s->info->camera.height);
-    return k == 0 ? fmax(1.0f, 0.0125f * m) : (k == 1 ? fmax(2.0f, 0.05f * m) : fmax(4.0f, 0.2f * m));
+static inline float lens_r2_of(const Scene* s, int k) {
+    return lens_r2_size(s->info->camera.width, s->info->camera.height, k);
 }
 static inline int lens_pick(float4 cdf, float u) { return u < cdf.x ? 0 : (u < cdf.y ? 1 : 2); }
 
@@ -181,13 +174,10 @@ static inline float3 lens_eval(const Scene* s, const PathState* x, float fx, flo
  * constant, what light tracing weighs such a path with (t = 1 in bdpt.h:
  * importance transport, the adjoint BSDF, Veach's shading-normal factor), so
  * the acceptance is min(1, F(y) / F(x)) of that weight. */
-#define CAUSTIC_T1 1e-4f
-#define CAUSTIC_T2 0.1f
-
-/* The angle's upper bound as three D-kernel sizes (1/4, 1, 4 x CAUSTIC_T2),
- * picked and adapted as the lens sizes are (ANGLE_STATS: their counters). */
+/* CAUSTIC_T1, CAUSTIC_T2 and the angle bound's three D-kernel sizes
+ * (caustic_t2_size): sampling.h; picked and adapted as the lens sizes are
+ * (ANGLE_STATS: their counters). */
 #define ANGLE_STATS 23
-static inline float caustic_t2_size(int k) { return k == 0 ? 0.25f * CAUSTIC_T2 : (k == 1 ? CAUSTIC_T2 : 4.0f * CAUSTIC_T2); }
 
 static inline float3 caustic_dir(float3 w, float t2, float u1, float u2) {
     float th = t2 * exp(-log(t2 / CAUSTIC_T1) * u1);

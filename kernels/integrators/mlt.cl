@@ -89,7 +89,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
         if (kind == 1) {
             float4 q2 = mv_rand(&r);
             size = lens_pick(lens_cdf, q2.z);
-            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), q.y, q.z);
+            float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
             a = mv_lens(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &rays);
         } else if (kind == 2) {
             asize = lens_pick(angle_cdf, q.w);
@@ -100,7 +100,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             float4 q2 = mv_rand(&r);
             size = lens_pick(lens_cdf, q2.z);
             asize = lens_pick(angle_cdf, q2.w);
-            float2 off = lens_offset(LENS_R1, lens_r2_size(&s, size), q.y, q.z);
+            float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
             a = mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays);
         } else {
             int dl, dm;

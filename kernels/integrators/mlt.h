@@ -205,12 +205,6 @@ static inline void mv_factors(const BdVertex* v, float3 wc, float3 wl, float3* f
     if (pr > 0.0f) *fl = f * (cs * gc / (gl * pr));
 }
 
-/* Directions at vertex i of view pv: toward y_{i-1} and y_{i+1}. */
-static inline void pv_dirs(const Scene* s, const PathView* pv, int i, float3 p, float3* wc, float3* wl) {
-    *wc = normalize(pv_pos(s, pv, i - 1) - p);
-    *wl = i < pv->K ? normalize(pv_pos(s, pv, i + 1) - p) : (float3)(0.0f);
-}
-
 /* Keeps a product of many factors in range: c scaled to a largest channel of
  * 1, the scale's log added to *log_scale (paths of 65 vertices have f far
  * below FLT_MIN in a furnace of albedo 0.9). */
@@ -221,13 +215,14 @@ static inline float3 mv_renorm(float3 c, float* log_scale) {
     return c / m;
 }
 
-/* f(y) of the whole path, without visibility (the path's segments are rays
- * it traced), as a colour of largest channel 1 and the log of its scale. */
-static inline float3 mv_colour(const Scene* s, const PathView* pv, float* log_scale) {
+/* f's factors of vertices i0 .. i1-1 of the view (each with the edge to its
+ * successor; a delta vertex its throughput alone), times the light end's
+ * emission when i1 = K; renormalised as it goes (the scale's log added to
+ * *log_scale), without visibility (the path's segments are rays it traced). */
+static inline float3 mv_span(const Scene* s, const PathView* pv, int i0, int i1, float* log_scale) {
     float3 c = (float3)(1.0f);
-    *log_scale = 0.0f;
-    BdVertex v = pv_get(pv, 1);
-    for (int i = 1; i < pv->K; ++i) {
+    BdVertex v = pv_get(pv, i0);
+    for (int i = i0; i < i1; ++i) {
         BdVertex n = pv_get(pv, i + 1);
         float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p), wl = normalize(n.p - v.p);
         float3 fs, fc, fl, phi;
@@ -236,7 +231,14 @@ static inline float3 mv_colour(const Scene* s, const PathView* pv, float* log_sc
         if (!bd_nonzero(c)) return c;
         v = n;
     }
-    return mv_renorm(c * mv_le(s, &v, normalize(pv_pos(s, pv, pv->K - 1) - v.p)), log_scale);
+    if (i1 == pv->K) c = mv_renorm(c * mv_le(s, &v, normalize(pv_pos(s, pv, pv->K - 1) - v.p)), log_scale);
+    return c;
+}
+
+/* f(y) of the whole path as a colour of largest channel 1 and the log of its scale. */
+static inline float3 mv_colour(const Scene* s, const PathView* pv, float* log_scale) {
+    *log_scale = 0.0f;
+    return mv_span(s, pv, 1, pv->K, log_scale);
 }
 
 /* du/dA at film-side vertex v seen by the pinhole (0 if it is off the film,
@@ -267,27 +269,11 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
     /* Kept products: y1 .. y_{l-1} (with e up to y_l), and from y_b on. Only
      * their colours matter (their scale is common to x and y, and a seed
      * has none): renormalised as they go. */
-    float3 pre = (float3)(1.0f), suf = (float3)(1.0f);
     float ls = 0.0f;
-    for (int i = 1; i < l; ++i) {
-        BdVertex v = pv_get(pv, i), n = pv_get(pv, i + 1);
-        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p), wl = normalize(n.p - v.p);
-        float3 fs, fc, fl, phi;
-        mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
-        pre = mv_renorm(pre * ((v.flags & PV_DELTA) ? phi : phi * mv_edge(&v, &n)), &ls);
-    }
+    float3 pre = l > 1 ? mv_span(s, pv, 1, l, &ls) : (float3)(1.0f), suf = (float3)(1.0f);
     if (b < K) {
         BdVertex v = pv_get(pv, b), n = pv_get(pv, b + 1);
-        suf = mv_renorm((float3)(mv_edge(&v, &n)), &ls);
-        for (int i = b + 1; i < K; ++i) {
-            BdVertex a = n;
-            n = pv_get(pv, i + 1);
-            float3 wc = normalize(pv_pos(s, pv, i - 1) - a.p), wl = normalize(n.p - a.p);
-            float3 fs, fc, fl, phi;
-            mv_factors(&a, wc, wl, &fs, &fc, &fl, &phi);
-            suf = mv_renorm(suf * ((a.flags & PV_DELTA) ? phi : phi * mv_edge(&a, &n)), &ls);
-        }
-        suf = mv_renorm(suf * mv_le(s, &n, normalize(pv_pos(s, pv, K - 1) - n.p)), &ls);
+        suf = mv_edge(&v, &n) * mv_span(s, pv, b + 1, K, &ls);
     }
     if (!bd_nonzero(pre) || !bd_nonzero(suf)) return 0.0f;
     /* Factors of y_l .. y_min(b, K): fc, fl, fs; the light end's emission,
@@ -839,20 +825,8 @@ static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, in
     int m1 = code & 15, m2 = code >> 4, n = m1 + m2 + 2;
     PathView xs = mv_self(xv, K);
     /* the colour past X (common) */
-    float3 suf = (float3)(1.0f);
-    if (n < K) {
-        float ls = 0.0f;
-        BdVertex v = pv_get(&xs, n + 1);
-        for (int i = n + 1; i < K; ++i) {
-            BdVertex nx = pv_get(&xs, i + 1);
-            float3 wc = normalize(pv_pos(s, &xs, i - 1) - v.p), wl = normalize(nx.p - v.p);
-            float3 fs, fc, fl, phi;
-            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
-            suf = mv_renorm(suf * ((v.flags & PV_DELTA) ? phi : phi * mv_edge(&v, &nx)), &ls);
-            v = nx;
-        }
-        suf = mv_renorm(suf * mv_le(s, &v, normalize(pv_pos(s, &xs, K - 1) - v.p)), &ls);
-    }
+    float ls = 0.0f;
+    float3 suf = n < K ? mv_span(s, &xs, n + 1, K, &ls) : (float3)(1.0f);
     float Fx = luminance(mv_mchain_value(s, &xs, m1, m2, suf));
     if (!(Fx > 0.0f) || !isfinite(Fx)) return 0.0f;
     float2 v = ux + off;

@@ -68,6 +68,19 @@ MLT_FN float lens_offset_pdf(float r1, float r2, float r) {
     return (r >= r1 && r <= r2) ? 1.0f / (6.28318530717958647692f * r * r * log(r2 / r1)) : 0.0f;
 }
 
+/* The perturbations' three sizes as D-kernels (PMC-ERPT, Lai et al. 2007),
+ * shared by the kernels (lens.h) and the host's statistics: the lens
+ * offset's outer radius, 1/4, 1 and 4 times 5% of the larger image side (at
+ * least 1, 2 and 4 pixels), and the caustic angle's bound, 1/4, 1 and 4 times
+ * CAUSTIC_T2 (radians; the angle's density is 1/theta from CAUSTIC_T1). */
+#define CAUSTIC_T1 1e-4f
+#define CAUSTIC_T2 0.1f
+MLT_FN float lens_r2_size(int width, int height, int k) {
+    float m = (float)(width > height ? width : height);
+    return k == 0 ? fmax(1.0f, 0.0125f * m) : (k == 1 ? fmax(2.0f, 0.05f * m) : fmax(4.0f, 0.2f * m));
+}
+MLT_FN float caustic_t2_size(int k) { return k == 0 ? 0.25f * CAUSTIC_T2 : (k == 1 ? CAUSTIC_T2 : 4.0f * CAUSTIC_T2); }
+
 MLT_FN float power_heuristic(float pa, float pb) {
     float a = pa * pa, b = pb * pb;
     return (a + b) > 0.0f ? a / (a + b) : 0.0f;
