@@ -17,81 +17,248 @@
 // by bidirectional mutations and lens perturbations. Each chain deposits
 // e_d = the generation's total seed energy / chains, which is Veach's b
 // scaling with the chains started by resampling.
+//
+// pmc runs generations of this driver among its own (pmc.cpp, --pmc-paths):
+// EnergyChainDevice is one device's part.
+#include "energy_chains.h"
+
 #include <algorithm>
 #include <random>
 
-#include "chain_render.h"
-#include "gpu_scene.h"
 #include "resample.h"
 #include "shared/sampling.h"
 
 namespace mlt {
 
+SizeFamily::SizeFamily(const char* n, int a, bool adapt)
+    : name(n), at(a), start(adapt ? std::vector<double>{1 / 3.0, 1 / 3.0, 1 / 3.0} : std::vector<double>{0, 1, 0}) {}
+
+cl_float4 SizeFamily::cdf(const std::vector<double>& w) { return {{(float)w[0], (float)(w[0] + w[1]), 1.0f, 0.0f}}; }
+
+void SizeFamily::update(const cl_uint* cs, unsigned L, bool record, const RenderSettings& st, std::vector<double>& w) {
+    std::vector<KindTotals> g(3);
+    for (int k = 0; k < 3; ++k) {
+        g[k].proposed = cs[at + 3 * k];
+        g[k].accepted = cs[at + 3 * k + 1];
+        g[k].sum_jump2 = (double)cs[at + 3 * k + 2] / 64.0 * (double)L;
+        total[k].add(g[k]);
+    }
+    if (record) history.push_back(w);
+    if (st.adapt_rate > 0) w = adapt_weights(w, g, st.adapt_rate, st.weight_floor);
+}
+
+void SizeFamily::json(std::ostream& o, const double sizes[3]) const {
+    o << ",\n  \"" << name << "_sizes\": [";
+    for (int k = 0; k < 3; ++k) {
+        const KindTotals& t = total[k];
+        o << (k ? ", " : "") << "{\"size\": " << sizes[k] << ", \"proposed\": " << t.proposed
+          << ", \"acceptance\": " << (t.proposed > 0 ? t.accepted / t.proposed : 0.0)
+          << ", \"mean_credited_jump2\": " << (t.proposed > 0 ? t.sum_jump2 / t.proposed : 0.0) << "}";
+    }
+    o << "],\n  \"" << name << "_weights_per_generation\": [";
+    for (size_t g = 0; g < history.size(); ++g)
+        o << (g ? ", " : "") << "[" << history[g][0] << ", " << history[g][1] << ", " << history[g][2] << "]";
+    o << "]";
+}
+
+std::string SizeFamily::text(const char* what) const {
+    if (history.empty()) return "";
+    const std::vector<double>& w = history.back();
+    double a[3];
+    for (int k = 0; k < 3; ++k) a[k] = total[k].proposed > 0 ? total[k].accepted / total[k].proposed : 0.0;
+    char b[240];
+    std::snprintf(b, sizeof b, "  %s: weights %.3f / %.3f / %.3f after %zu generations, acceptance %.3f / %.3f / %.3f\n",
+                  what, w[0], w[1], w[2], history.size(), a[0], a[1], a[2]);
+    return b;
+}
+
+EnergyChains erpt_chains_config() {
+    // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
+    // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
+    return {"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState),
+            {"lens perturbation", "caustic perturbation", nullptr, nullptr}};
+}
+
+EnergyChains mlt_chains_config(const RenderContext& ctx) {
+    const std::string who = ctx.settings.is_pmc() ? "--pmc-paths mlt" : "--integrator mlt";
+    for (const Light& l : ctx.scene.lights)
+        if (l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL)
+            throw InputError(who + ": the scene has an environment or distant light, which mlt's path space "
+                             "does not hold yet (use pt, bdpt, mmlt or erpt)");
+    // kernels/integrators/mlt.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
+    if (ctx.settings.max_depth > 64)
+        throw InputError(who + " holds paths of at most 65 vertices: --max-depth 64 at most (got " +
+                         std::to_string(ctx.settings.max_depth) + ")");
+    const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
+    return {"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
+            {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation"}};
+}
+
 namespace {
+SceneInfo energy_scene_info(const RenderContext& ctx) {
+    const RenderSettings& st = ctx.settings;
+    return make_scene_info(ctx.scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
+}
+}  // namespace
 
-// A perturbation's three sizes as D-kernels (kernels/integrators/lens.h): the
-// lens offset's outer radius or the caustic angle's bound. Weights adapted per
-// generation by pmc's rule when --adapt-rate > 0 (Lai et al. 2007), else the
-// middle size alone (as before); counters at `at` in the chain kernels' stats.
-struct SizeFamily {
-    const char* name;
-    int at;
-    std::vector<double> start;
-    KindTotals total[3];
-    std::vector<std::vector<double>> history;  // the first device's weights per generation
+EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, const EnergyChains& cfg,
+                                     BuildStats* build)
+    : dev_(dev),
+      cfg_(cfg),
+      st_(ctx.settings),
+      npix_((size_t)ctx.scene.camera.width * ctx.scene.camera.height),
+      gs_(dev, ctx.scene, ctx.bvh, energy_scene_info(ctx)) {
+    // pmc's --chain-length and --seeds-per-chain are its own chains': its path chains keep these defaults.
+    const bool own = !st_.is_pmc();
+    L_ = (unsigned)(own && st_.chain_length > 0 ? st_.chain_length : cfg.default_length);
+    spc_ = (size_t)(own && st_.seeds_per_chain > 0 ? st_.seeds_per_chain : cfg.default_spc);
+    Program& prog = dev.program(cfg.program, program_defines(ctx.scene, st_.features == "generic"), build);
+    ks_ = prog.kernel(cfg.seed_kernel);
+    kc_ = prog.kernel(cfg.chain_kernel);
+    film_ = dev.alloc(npix_ * 3 * sizeof(float), nullptr, "film");
+    energy_ = dev.alloc(npix_ * sizeof(float), nullptr, "seed energies");
+    rays_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
+    stats_ = dev.alloc(32 * sizeof(cl_uint), nullptr, "chain counters");
+    starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
+    starts_ = dev.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
+    // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
+    seeds_cap_ = cfg.replay ? starts_cap_ : npix_;
+    seeds_ = dev.alloc(seeds_cap_ * cfg.state_bytes, nullptr, cfg.replay ? "mlt chain paths" : "ERPT seed paths");
+    RngKey key = chain_rng_key(st_.seed, di);
+    // The chains' key mixes the seed and the device (key.k0 is the seed itself: xor-ing them, as before,
+    // gave every --seed the same perturbations). mlt's chains replay their seeds: both kernels use it.
+    chain_seed_ = key.k0 ^ (key.k1 * 0x9e3779b9u);
+    seed_seed_ = cfg.replay ? chain_seed_ : (cl_uint)st_.seed;
+    rng_.seed(key.k0 ^ (key.k1 * 2654435761u));
+    e_.resize(npix_);
+    ed_in_.resize(npix_);
+}
 
-    SizeFamily(const char* n, int a, bool adapt)
-        : name(n), at(a), start(adapt ? std::vector<double>{1 / 3.0, 1 / 3.0, 1 / 3.0} : std::vector<double>{0, 1, 0}) {}
-    static cl_float4 cdf(const std::vector<double>& w) { return {{(float)w[0], (float)(w[0] + w[1]), 1.0f, 0.0f}}; }
-    // One generation's counters: next weights (w unchanged unless adapting).
-    void update(const cl_uint* cs, unsigned L, bool record, const RenderSettings& st, std::vector<double>& w) {
-        std::vector<KindTotals> g(3);
-        for (int k = 0; k < 3; ++k) {
-            g[k].proposed = cs[at + 3 * k];
-            g[k].accepted = cs[at + 3 * k + 1];
-            g[k].sum_jump2 = (double)cs[at + 3 * k + 2] / 64.0 * (double)L;
-            total[k].add(g[k]);
+void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& lens_w,
+                            const std::vector<double>& angle_w, EnergyGeneration& out) {
+    cl_uint i = gs_.bind(ks_, 0);
+    if (!cfg_.replay) {
+        set_arg(ks_, i++, film_);
+        set_arg(ks_, i++, seeds_);
+    }
+    set_arg(ks_, i++, energy_);
+    set_arg(ks_, i++, rays_);
+    set_arg(ks_, i++, seed_seed_);
+    set_arg(ks_, i++, (cl_uint)g);
+    dev_.run(ks_, npix_);
+    dev_.read(energy_, e_.data(), npix_ * sizeof(float));
+    double total = 0;
+    for (size_t p = 0; p < npix_; ++p) total += ed_in_[p] = std::isfinite(e_[p]) && e_[p] > 0 ? (double)e_[p] : 0.0;
+    // e_d: the chains per generation one per seeds_per_chain seeds (at least one).
+    double ed = st_.energy_quantum > 0 ? st_.energy_quantum : total / (double)std::max<size_t>(1, npix_ / spc_);
+    std::vector<unsigned> list = total > 0 ? chains_from_energy(ed_in_, ed, rng_) : std::vector<unsigned>();
+    if (!list.empty()) {
+        if (list.size() > starts_cap_) {
+            starts_cap_ = list.size() * 2;
+            starts_ = dev_.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
         }
-        if (record) history.push_back(w);
-        if (st.adapt_rate > 0) w = adapt_weights(w, g, st.adapt_rate, st.weight_floor);
-    }
-    void json(std::ostream& o, const double sizes[3]) const {
-        o << ",\n  \"" << name << "_sizes\": [";
-        for (int k = 0; k < 3; ++k) {
-            const KindTotals& t = total[k];
-            o << (k ? ", " : "") << "{\"size\": " << sizes[k] << ", \"proposed\": " << t.proposed
-              << ", \"acceptance\": " << (t.proposed > 0 ? t.accepted / t.proposed : 0.0)
-              << ", \"mean_credited_jump2\": " << (t.proposed > 0 ? t.sum_jump2 / t.proposed : 0.0) << "}";
+        if (cfg_.replay && list.size() > seeds_cap_) {
+            seeds_cap_ = list.size() * 2;
+            seeds_ = dev_.alloc(seeds_cap_ * cfg_.state_bytes, nullptr, "mlt chain paths");
         }
-        o << "],\n  \"" << name << "_weights_per_generation\": [";
-        for (size_t g = 0; g < history.size(); ++g)
-            o << (g ? ", " : "") << "[" << history[g][0] << ", " << history[g][1] << ", " << history[g][2] << "]";
-        o << "]";
+        dev_.write(starts_, list.data(), list.size() * sizeof(cl_uint));
+        cl_uint j = gs_.bind(kc_, 0);
+        set_arg(kc_, j++, film_);
+        set_arg(kc_, j++, seeds_);
+        set_arg(kc_, j++, starts_);
+        set_arg(kc_, j++, rays_);
+        set_arg(kc_, j++, stats_);
+        set_arg(kc_, j++, (cl_uint)list.size());
+        set_arg(kc_, j++, (cl_uint)L_);
+        set_arg(kc_, j++, (cl_float)ed);
+        set_arg(kc_, j++, chain_seed_);
+        set_arg(kc_, j++, (cl_uint)g);
+        if (cfg_.replay) set_arg(kc_, j++, (cl_float)st_.perturb_share);
+        set_arg(kc_, j++, SizeFamily::cdf(lens_w));
+        set_arg(kc_, j++, SizeFamily::cdf(angle_w));
+        set_arg(kc_, j++, (cl_float)st_.jump_cap);
+        dev_.run(kc_, list.size());
     }
-    std::string text(const char* what) const {
-        if (history.empty()) return "";
-        const std::vector<double>& w = history.back();
-        double a[3];
-        for (int k = 0; k < 3; ++k) a[k] = total[k].proposed > 0 ? total[k].accepted / total[k].proposed : 0.0;
-        char b[240];
-        std::snprintf(b, sizeof b, "  %s: weights %.3f / %.3f / %.3f after %zu generations, acceptance %.3f / %.3f / %.3f\n",
-                      what, w[0], w[1], w[2], history.size(), a[0], a[1], a[2]);
-        return b;
-    }
-};
+    out.film.resize(npix_ * 3);
+    dev_.read(film_, out.film.data(), out.film.size() * sizeof(float));
+    dev_.read(rays_, &out.rays, sizeof out.rays);
+    dev_.read(stats_, out.cs, sizeof out.cs);
+    dev_.fill_zero(film_);
+    dev_.fill_zero(rays_);
+    dev_.fill_zero(stats_);
+    out.chains = list.size();
+    out.energy = total;
+    out.ed = ed;
+    out.proposed = (unsigned long long)out.cs[1] + out.cs[6] + out.cs[9] + out.cs[12];
+}
 
-// What differs between the two integrators on this driver.
-struct EnergyChains {
-    const char* name;
-    const char* program;
-    const char* seed_kernel;
-    const char* chain_kernel;
-    unsigned default_length;
-    size_t default_spc;
-    bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
-    size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
-    const char* kinds[4];    // the mutation kinds of the stats (their first words name them in the JSON; null: none)
-};
+EnergyChainTotals::EnergyChainTotals(const EnergyChains& c, const RenderSettings& st)
+    : cfg(c), lens_f("lens", 14, st.adapt_rate > 0), angle_f("angle", 23, st.adapt_rate > 0) {  // lens.h LENS_STATS, ANGLE_STATS
+    while (nkinds < 4 && cfg.kinds[nkinds]) ++nkinds;
+}
+
+void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_device, const RenderSettings& st,
+                            std::vector<double>& lens_w, std::vector<double>& angle_w) {
+    // Counters of kind k in the chain kernels' stats: accepted, proposed, summed per-chain mean jump x 1024.
+    static const int acc_at[4] = {0, 5, 8, 11}, prop_at[4] = {1, 6, 9, 12}, jump_at[4] = {3, 7, 10, 13};
+    for (int k = 0; k < nkinds; ++k) {
+        kinds[k].proposed += g.cs[prop_at[k]];
+        kinds[k].accepted += g.cs[acc_at[k]];
+        kinds[k].jump += (double)g.cs[jump_at[k]] / 1024.0 * (double)L;
+    }
+    immobile += g.cs[2];
+    lens_f.update(g.cs, L, first_device, st, lens_w);
+    angle_f.update(g.cs, L, first_device, st, angle_w);
+    if (first_device) chains_history.push_back((long long)g.chains);
+    generations += 1;
+}
+
+std::string EnergyChainTotals::json(const Scene& scene) const {
+    std::ostringstream o;
+    o << "  \"kinds\": [";
+    for (int k = 0; k < nkinds; ++k) {
+        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
+        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
+        std::string name = cfg.kinds[k];
+        name = name.substr(0, name.find(' '));
+        o << (k ? ", " : "") << "{\"name\": \"" << name << "\", \"proposed\": " << kinds[k].proposed
+          << ", \"acceptance\": " << acc << ", \"accepted_fraction\": " << acc << ", \"mean_jump_px\": " << jump << "}";
+    }
+    o << "],\n  \"chains_unevaluable\": " << immobile;
+    // the sizes the kernels use (shared/sampling.h): pixels and radians
+    double r2[3], t2[3];
+    for (int k = 0; k < 3; ++k) {
+        r2[k] = mlt_cl::lens_r2_size(scene.camera.width, scene.camera.height, k);
+        t2[k] = mlt_cl::caustic_t2_size(k);
+    }
+    lens_f.json(o, r2);
+    angle_f.json(o, t2);
+    o << ",\n  \"chains_per_generation\": [";
+    for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
+    o << "]";
+    return o.str();
+}
+
+std::string EnergyChainTotals::text() const {
+    std::string t = "  ";
+    for (int k = 0; k < nkinds; ++k) {
+        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
+        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
+        char b[160];
+        std::snprintf(b, sizeof b, "%s%s: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
+                      cfg.kinds[k], kinds[k].proposed, acc, jump);
+        t += b;
+    }
+    t += "\n";
+    if (lens_f.start[0] > 0) {  // adapting
+        t += lens_f.text("lens sizes (1/4, 1, 4 x 5% of the image)");
+        if (angle_f.total[0].proposed + angle_f.total[1].proposed + angle_f.total[2].proposed > 0)
+            t += angle_f.text("angle sizes (0.025, 0.1, 0.4 rad)");
+    }
+    return t;
+}
+
+namespace {
 
 RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyChains& cfg) {
     const RenderSettings& st = ctx.settings;
@@ -99,158 +266,55 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     const size_t npix = (size_t)scene.camera.width * scene.camera.height;
     if (st.chain_length < 0) throw InputError("--chain-length must be at least 1");
     if (st.seeds_per_chain < 0) throw InputError("--seeds-per-chain must be at least 1");
-    const unsigned L = (unsigned)(st.chain_length > 0 ? st.chain_length : cfg.default_length);
-    const size_t spc = (size_t)(st.seeds_per_chain > 0 ? st.seeds_per_chain : cfg.default_spc);
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
     // --spp counts path evaluations per pixel, seeds and perturbations alike (as pmc's).
     sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
     std::atomic<unsigned long long> next{0};    // generation numbers, unique over the devices
-    double passes = 0;                              // generations merged (one seed per pixel each)
-    struct Kind {
-        double proposed = 0, accepted = 0, jump = 0;
-    } kinds[4];
-    // Counters of kind k in the chain kernels' stats: accepted, proposed, summed per-chain mean jump x 1024.
-    const int acc_at[4] = {0, 5, 8, 11}, prop_at[4] = {1, 6, 9, 12}, jump_at[4] = {3, 7, 10, 13};
-    int nkinds = 0;
-    while (nkinds < 4 && cfg.kinds[nkinds]) ++nkinds;
-    unsigned long long immobile = 0;
-    std::vector<long long> chains_history;
     if (!(st.weight_floor >= 0 && st.weight_floor * 3 < 1)) throw InputError("--weight-floor must be in [0, 1/3) here");
-    const bool adapt = st.adapt_rate > 0;
-    SizeFamily lens_f("lens", 14, adapt), angle_f("angle", 23, adapt);  // lens.h LENS_STATS, ANGLE_STATS
+    EnergyChainTotals tot(cfg, st);
+    unsigned L = 0;
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
-        SceneInfo si = make_scene_info(scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
-        GpuScene gs(dev, scene, ctx.bvh, si);
         BuildStats bs;
-        Program& prog = dev.program(cfg.program, program_defines(scene, st.features == "generic"), &bs);
+        EnergyChainDevice ec(ctx, dev, di, cfg, &bs);
         {
             std::lock_guard<std::mutex> lk(sh.mu);
             sh.build_seconds = std::max(sh.build_seconds, bs.seconds);
             sh.build_cached &= bs.from_cache;
             sh.bytes_per_chain = (int)cfg.state_bytes;
+            L = ec.chain_length();
         }
         sh.clock.start();
-        cl_kernel ks = prog.kernel(cfg.seed_kernel), kc = prog.kernel(cfg.chain_kernel);
-        Buffer film_b = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
-        Buffer energy = dev.alloc(npix * sizeof(float), nullptr, "seed energies");
-        Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-        Buffer stats = dev.alloc(32 * sizeof(cl_uint), nullptr, "chain counters");
-        size_t starts_cap = std::max<size_t>(1, npix / spc * 2);
-        Buffer starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
-        // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
-        size_t seeds_cap = cfg.replay ? starts_cap : npix;
-        Buffer seeds = dev.alloc(seeds_cap * cfg.state_bytes, nullptr, cfg.replay ? "mlt chain paths" : "ERPT seed paths");
-        RngKey key = chain_rng_key(st.seed, di);
-        // The chains' key mixes the seed and the device (key.k0 is the seed itself: xor-ing them, as before,
-        // gave every --seed the same perturbations). mlt's chains replay their seeds: both kernels use it.
-        const cl_uint chain_seed = key.k0 ^ (key.k1 * 0x9e3779b9u), seed_seed = cfg.replay ? chain_seed : (cl_uint)st.seed;
-        std::mt19937 rng(key.k0 ^ (key.k1 * 2654435761u));
-        std::vector<float> e(npix), host(npix * 3);
-        std::vector<double> ed_in(npix);
-        std::vector<double> lens_w = lens_f.start, angle_w = angle_f.start;
+        std::vector<double> lens_w = tot.lens_f.start, angle_w = tot.angle_f.start;
+        EnergyGeneration gen;
         for (bool first = true;; first = false) {
             if (!first && sh.out_of_time(st)) break;  // at least one generation per device
-            unsigned long long g = next.fetch_add(1);
             auto t0 = std::chrono::steady_clock::now();
-            cl_uint i = gs.bind(ks, 0);
-            if (!cfg.replay) {
-                set_arg(ks, i++, film_b);
-                set_arg(ks, i++, seeds);
-            }
-            set_arg(ks, i++, energy);
-            set_arg(ks, i++, rays);
-            set_arg(ks, i++, seed_seed);
-            set_arg(ks, i++, (cl_uint)g);
-            dev.run(ks, npix);
-            dev.read(energy, e.data(), npix * sizeof(float));
-            double total = 0;
-            for (size_t p = 0; p < npix; ++p) total += ed_in[p] = std::isfinite(e[p]) && e[p] > 0 ? (double)e[p] : 0.0;
-            // e_d: the chains per generation one per seeds_per_chain seeds (at least one).
-            double ed = st.energy_quantum > 0 ? st.energy_quantum
-                                              : total / (double)std::max<size_t>(1, npix / spc);
-            std::vector<unsigned> list = total > 0 ? chains_from_energy(ed_in, ed, rng) : std::vector<unsigned>();
-            if (!list.empty()) {
-                if (list.size() > starts_cap) {
-                    starts_cap = list.size() * 2;
-                    starts = dev.alloc(starts_cap * sizeof(cl_uint), nullptr, "chain starts");
-                }
-                if (cfg.replay && list.size() > seeds_cap) {
-                    seeds_cap = list.size() * 2;
-                    seeds = dev.alloc(seeds_cap * cfg.state_bytes, nullptr, "mlt chain paths");
-                }
-                dev.write(starts, list.data(), list.size() * sizeof(cl_uint));
-                cl_uint j = gs.bind(kc, 0);
-                set_arg(kc, j++, film_b);
-                set_arg(kc, j++, seeds);
-                set_arg(kc, j++, starts);
-                set_arg(kc, j++, rays);
-                set_arg(kc, j++, stats);
-                set_arg(kc, j++, (cl_uint)list.size());
-                set_arg(kc, j++, (cl_uint)L);
-                set_arg(kc, j++, (cl_float)ed);
-                set_arg(kc, j++, chain_seed);
-                set_arg(kc, j++, (cl_uint)g);
-                if (cfg.replay) set_arg(kc, j++, (cl_float)st.perturb_share);
-                set_arg(kc, j++, SizeFamily::cdf(lens_w));
-                set_arg(kc, j++, SizeFamily::cdf(angle_w));
-                set_arg(kc, j++, (cl_float)st.jump_cap);
-                dev.run(kc, list.size());
-            }
-            dev.read(film_b, host.data(), host.size() * sizeof(float));
-            cl_uint r = 0, cs[32] = {0};
-            dev.read(rays, &r, sizeof r);
-            dev.read(stats, cs, sizeof cs);
-            dev.fill_zero(film_b);
-            dev.fill_zero(rays);
-            dev.fill_zero(stats);
-            const unsigned long long proposed = (unsigned long long)cs[1] + cs[6] + cs[9] + cs[12];
-            sh.launched(di, (double)npix + (double)proposed, t0);
-            sh.spent += npix + proposed;
+            ec.run(next.fetch_add(1), lens_w, angle_w, gen);
+            sh.launched(di, (double)npix + (double)gen.proposed, t0);
+            sh.spent += npix + gen.proposed;
             std::lock_guard<std::mutex> lk(sh.mu);
-            for (size_t p = 0; p < host.size(); ++p) sh.film[p] += host[p];
-            passes += 1;
-            sh.mutations += proposed;
-            sh.rays += r;
-            sh.chains_total += (long long)list.size();
-            for (int k = 0; k < nkinds; ++k) {
-                kinds[k].proposed += cs[prop_at[k]];
-                kinds[k].accepted += cs[acc_at[k]];
-                kinds[k].jump += (double)cs[jump_at[k]] / 1024.0 * (double)L;
-            }
-            immobile += cs[2];
-            lens_f.update(cs, L, di == 0, st, lens_w);
-            angle_f.update(cs, L, di == 0, st, angle_w);
-            sh.longest_run = std::max(sh.longest_run, (unsigned)cs[4]);
-            if (di == 0) chains_history.push_back((long long)list.size());
+            for (size_t p = 0; p < gen.film.size(); ++p) sh.film[p] += gen.film[p];
+            sh.mutations += gen.proposed;
+            sh.rays += gen.rays;
+            sh.chains_total += (long long)gen.chains;
+            tot.add(gen, ec.chain_length(), di == 0, st, lens_w, angle_w);
+            sh.longest_run = std::max(sh.longest_run, (unsigned)gen.cs[4]);
         }
     }, [&] {
         Film f(film.width, film.height, film.filter);
         f.sum = sh.film;
-        f.scale = passes > 0 ? 1.0 / passes : 0.0;
+        f.scale = tot.generations > 0 ? 1.0 / tot.generations : 0.0;
         return f.image();
     });
 
+    const double passes = tot.generations;
     film.sum = sh.film;
     film.scale = passes > 0 ? 1.0 / passes : 0.0;
     RenderStats rs = sh.stats(cfg.name, err);
     rs.samples = (unsigned long long)(passes * (double)npix) + sh.mutations;
     rs.uniform_samples = passes * (double)npix;
-    const char* const* names = cfg.kinds;
-    std::ostringstream kj, kt;
-    for (int k = 0; k < nkinds; ++k) {
-        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
-        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
-        std::string name = names[k];
-        name = name.substr(0, name.find(' '));
-        kj << (k ? ", " : "") << "{\"name\": \"" << name << "\", \"proposed\": " << kinds[k].proposed
-           << ", \"acceptance\": " << acc << ", \"accepted_fraction\": " << acc << ", \"mean_jump_px\": " << jump << "}";
-        char b[160];
-        std::snprintf(b, sizeof b, "%s%s: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
-                      names[k], kinds[k].proposed, acc, jump);
-        kt << b;
-    }
     std::ostringstream o;
     o << "  \"generations\": " << passes << ",\n  \"chains_started\": " << sh.chains_total
       << ",\n  \"chains\": " << (passes > 0 ? (double)sh.chains_total / passes : 0.0)
@@ -258,31 +322,12 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
       << ",\n  \"longest_rejection_run\": " << sh.longest_run
       << ",\n  \"mutations\": " << sh.mutations
       << ",\n  \"mutations_per_second\": " << sh.mutations / std::max(1e-9, rs.seconds)
-      << ",\n  \"kinds\": [" << kj.str() << "],\n  \"chains_unevaluable\": " << immobile
-      ;
-    {
-        // the sizes the kernels use (shared/sampling.h): pixels and radians
-        double r2[3], t2[3];
-        for (int k = 0; k < 3; ++k) {
-            r2[k] = mlt_cl::lens_r2_size(scene.camera.width, scene.camera.height, k);
-            t2[k] = mlt_cl::caustic_t2_size(k);
-        }
-        lens_f.json(o, r2);
-        angle_f.json(o, t2);
-    }
-    o << ",\n  \"chains_per_generation\": [";
-    for (size_t g = 0; g < chains_history.size(); ++g) o << (g ? ", " : "") << chains_history[g];
-    o << "]";
+      << ",\n" << tot.json(scene);
     rs.extra_json = o.str();
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%s: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n  ",
+    std::snprintf(buf, sizeof buf, "%s: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n",
                   cfg.name, passes, sh.chains_total, cfg.state_bytes, sh.longest_run);
-    rs.extra_text = buf + kt.str() + "\n";
-    if (adapt) {
-        rs.extra_text += lens_f.text("lens sizes (1/4, 1, 4 x 5% of the image)");
-        if (angle_f.total[0].proposed + angle_f.total[1].proposed + angle_f.total[2].proposed > 0)
-            rs.extra_text += angle_f.text("angle sizes (0.025, 0.1, 0.4 rad)");
-    }
+    rs.extra_text = buf + tot.text();
     double sum = 0;
     for (double v : sh.film) sum += v;
     if (err.empty() && passes > 0 && !(sum > 0))
@@ -292,27 +337,8 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
 
 }  // namespace
 
-RenderStats render_erpt(RenderContext& ctx, Film& film) {
-    // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
-    // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
-    EnergyChains cfg{"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState),
-                     {"lens perturbation", "caustic perturbation", nullptr, nullptr}};
-    return render_energy_chains(ctx, film, cfg);
-}
+RenderStats render_erpt(RenderContext& ctx, Film& film) { return render_energy_chains(ctx, film, erpt_chains_config()); }
 
-RenderStats render_mlt(RenderContext& ctx, Film& film) {
-    for (const Light& l : ctx.scene.lights)
-        if (l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL)
-            throw InputError("--integrator mlt: the scene has an environment or distant light, which mlt's path space "
-                             "does not hold yet (use pt, bdpt, mmlt or erpt)");
-    // kernels/integrators/mlt.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
-    if (ctx.settings.max_depth > 64)
-        throw InputError("--integrator mlt holds paths of at most 65 vertices: --max-depth 64 at most (got " +
-                         std::to_string(ctx.settings.max_depth) + ")");
-    const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
-    EnergyChains cfg{"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
-                     {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation"}};
-    return render_energy_chains(ctx, film, cfg);
-}
+RenderStats render_mlt(RenderContext& ctx, Film& film) { return render_energy_chains(ctx, film, mlt_chains_config(ctx)); }
 
 }  // namespace mlt
