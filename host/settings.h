@@ -49,6 +49,8 @@ struct RenderSettings {
                                        // move (the rest: bidirectional mutations; 1: perturbations alone)
     double energy_quantum = 0;         // PMC: e_d (0: total seed energy / chains per generation)
     double weight_floor = 0.02;        // PMC: least weight of any mutation kind
+    std::string pmc_paths = "none";    // pmc: path-space chains beside the primary-sample ones: none | erpt | mlt
+    double path_weight = -1;           // pmc --pmc-paths: probability of a path-chain generation (<0: adapted)
     double adapt_rate = 0;             // PMC: blend of old and new weights per generation (0: fixed weights)
     double jump_cap = 16;              // PMC: image-plane jump (pixels) credited at most
     bool depth_sort = true;            // MMLT: chains sorted by depth (a work-group walks one path length)

@@ -4,6 +4,7 @@
 // Metropolis-Hastings acceptance, lazy chains against their targets; the
 // fused launch against the four stage kernels on a real scene; the host's PMC
 // resampling.
+#include <cmath>
 #include <cstdio>
 #include <random>
 
@@ -543,6 +544,28 @@ TEST(Pmc, AdaptedWeightsKeepTheFloorAndSumToOne) {
     EXPECT_NEAR(s, 1.0, 1e-12);
     EXPECT_GT(w[1], w[2]);
     EXPECT_GT(w[2], w[0] - 1e-12);
+}
+
+// pmc --pmc-paths: the probability of a path generation steps half way toward
+// cost_primary^k / (cost_paths^k + cost_primary^k), k = 4 from 16 generations
+// measured a family (1 at 4 and fewer), and stays in [floor, 1 - floor].
+TEST(Pmc, PathWeightMovesTowardTheCheaperFamily) {
+    EXPECT_NEAR(next_path_weight(0.5, 1.0, 2.0, 0.02, 16), 0.5 * 0.5 + 0.5 * 16.0 / 17.0, 1e-12);  // paths half the cost
+    EXPECT_NEAR(next_path_weight(0.5, 2.0, 1.0, 0.02, 16), 0.5 * 0.5 + 0.5 * 1.0 / 17.0, 1e-12);
+    EXPECT_NEAR(next_path_weight(0.5, 1.0, 2.0, 0.02, 4), 0.5 * 0.5 + 0.5 * 2.0 / 3.0, 1e-12);  // k = 1
+    EXPECT_NEAR(next_path_weight(0.5, 1.0, 2.0, 0.02, 8), 0.5 * 0.5 + 0.5 * 4.0 / 5.0, 1e-12);  // k = 2
+    EXPECT_NEAR(next_path_weight(0.3, 1.0, 1.0, 0.02, 16), 0.5 * 0.3 + 0.5 * 0.5, 1e-12);  // equal costs: toward 1/2
+    double up = 0.5, down = 0.5;
+    for (int g = 0; g < 100; ++g) {
+        up = next_path_weight(up, 1.0, 10.0, 0.02, 16);  // target 1 - 1e-4, held at the ceiling
+        down = next_path_weight(down, 10.0, 1.0, 0.02, 16);
+    }
+    EXPECT_NEAR(up, 0.98, 1e-12);
+    EXPECT_NEAR(down, 0.02, 1e-12);
+    // Nothing measured (or a NaN or infinite cost) leaves the probability as it is.
+    EXPECT_EQ(next_path_weight(0.4, 0.0, 1.0, 0.02, 16), 0.4);
+    EXPECT_EQ(next_path_weight(0.4, std::nan(""), 1.0, 0.02, 16), 0.4);
+    EXPECT_EQ(next_path_weight(0.4, 1.0, INFINITY, 0.02, 16), 0.4);
 }
 
 }  // namespace

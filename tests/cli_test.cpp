@@ -284,6 +284,21 @@ TEST(Cli, BadOutputFailsBeforeLoading) {
     }
 }
 
+// pmc's path-chain options: refused with one line for another integrator,
+// without --pmc-paths, or with an unknown family (a usage error, exit 2).
+TEST(Cli, PmcPathOptionsAreChecked) {
+    std::string out = quote(fresh_output("cli_pmcpaths.png"));
+    Result r = run_mlt("pmcpaths_pt", "render " + cornell() + " --integrator pt --pmc-paths erpt -o " + out + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    expect_one_line_error(r, {"--pmc-paths", "pt"});
+    Result w = run_mlt("pathweight", "render " + cornell() + " --integrator pmc --path-weight 0.5 -o " + out + " --quiet");
+    EXPECT_EQ(w.rc, 1);
+    expect_one_line_error(w, {"--path-weight", "--pmc-paths"});
+    Result b = run_mlt("pmcpaths_bad", "render " + cornell() + " --integrator pmc --pmc-paths bogus -o " + out);
+    EXPECT_EQ(b.rc, 2);
+    EXPECT_NE(b.err.find("--pmc-paths"), std::string::npos) << b.err;
+}
+
 TEST(Cli, FolderAsSceneIsOneLineError) {
     mlt_test::ensure_tmp_dir();
     std::string dir = mlt_test::tmp_path("");

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <random>
 
+#include "chain_render.h"
 #include "common.h"
 #include "gpu_scene.h"
 #include "shared/sampling.h"
@@ -145,6 +146,95 @@ TEST(Erpt, DoorChainsMove) {
     EXPECT_GT(acc, 0.2);
     EXPECT_LT(acc, 0.99);
     EXPECT_GT(jump, 0.5);
+}
+
+// pmc with erpt's chains beside its own (--pmc-paths erpt) on the door: both
+// families run, the path chains' perturbations move, and the probability of a
+// path generation is reported per generation, within [floor, 1 - floor] when
+// adapted and the given number when fixed. (The image's correctness: the furnace tests and
+// Converges.BlockByBlockToTheReference's "pmc+erpt".)
+TEST(Erpt, PmcRunsPathChainsBeside) {
+    auto ls = mlt_test::load(mlt_test::scene_path("door.gltf"), 64, 64);
+    for (double fixed : {-1.0, 0.5}) {
+        RenderSettings st;
+        st.integrator = "pmc";
+        st.pmc_paths = "erpt";
+        st.path_weight = fixed;
+        st.spp = 256;
+        RenderStats rs;
+        auto img = mlt_test::render_image(ls, st, &rs);
+        ASSERT_TRUE(mlt_test::all_finite(img));
+        const std::string& j = rs.extra_json;
+        auto list = [&](const char* key) {
+            std::vector<double> v;
+            size_t at = j.find(key);
+            if (at == std::string::npos) return v;
+            for (const char* c = j.c_str() + j.find('[', at) + 1; *c && *c != ']';) {
+                char* end = nullptr;
+                v.push_back(std::strtod(c, &end));
+                c = end;
+                while (*c == ',' || *c == ' ') ++c;
+            }
+            return v;
+        };
+        std::vector<double> w = list("\"path_weight_per_generation\": ["), ran = list("\"path_generation\": [");
+        ASSERT_FALSE(w.empty()) << j;
+        ASSERT_EQ(ran.size(), w.size());
+        double path_gens = 0;
+        for (double x : ran) path_gens += x;
+        size_t pc = j.find("\"path_chains\": {");
+        ASSERT_NE(pc, std::string::npos);
+        size_t acc_at = j.find("\"acceptance\": ", j.find("\"kinds\": [", pc));
+        double acc = std::atof(j.c_str() + acc_at + 14);
+        std::printf("door pmc+erpt (path generations %s): %.0f of %zu generations, last probability %.3f, lens "
+                    "acceptance %.3f\n", fixed < 0 ? "adapted" : "0.5", path_gens, w.size(), w.back(), acc);
+        ASSERT_GE(w.size(), 8u);
+        // At probability 0.5 over this many generations both families run (both fail to: 2 x 2^-8 at worst).
+        if (fixed > 0) {
+            EXPECT_GE(path_gens, 1);
+            EXPECT_LE(path_gens, (double)w.size() - 1);
+        }
+        for (double x : w) {
+            if (fixed < 0) {
+                EXPECT_GE(x, st.weight_floor - 1e-9);
+                EXPECT_LE(x, 1 - st.weight_floor + 1e-9);
+            } else {
+                EXPECT_NEAR(x, fixed, 1e-9);
+            }
+        }
+        EXPECT_NE(j.find("\"integrator\": \"erpt\"", pc), std::string::npos);
+        EXPECT_GT(acc, 0.2);
+        EXPECT_LT(acc, 0.99);
+        EXPECT_NE(rs.extra_text.find("path chains (erpt"), std::string::npos) << rs.extra_text;
+    }
+}
+
+// pmc --pmc-paths K --path-weight 1 runs K's generations alone, through the
+// same device part (EnergyChainDevice) and random numbers: the image is erpt's
+// or mlt's own, to the rounding of the host's average (pmc weighs generations
+// by their seed count: observed differences 0 and 2e-6 of values near 1).
+TEST(Erpt, PmcWithPathWeightOneIsThePathIntegrator) {
+    auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 24, 24);
+    for (const char* k : {"erpt", "mlt"}) {
+        RenderSettings st;
+        st.integrator = k;
+        st.spp = 64;
+        st.max_depth = 8;
+        auto alone = mlt_test::render_image(ls, st);
+        st.integrator = "pmc";
+        st.pmc_paths = k;
+        st.path_weight = 1;
+        auto in_pmc = mlt_test::render_image(ls, st);
+        ASSERT_EQ(alone.size(), in_pmc.size());
+        double worst = 0, mean = 0;
+        for (size_t i = 0; i < alone.size(); ++i) {
+            worst = std::max(worst, (double)std::fabs(alone[i] - in_pmc[i]));
+            mean += alone[i] / alone.size();
+        }
+        std::printf("%s alone and in pmc: mean %.5f, largest difference %g\n", k, mean, worst);
+        EXPECT_GT(mean, 0);
+        EXPECT_LE(worst, 1e-5 * std::max(1.0, mean)) << k;
+    }
 }
 
 }  // namespace

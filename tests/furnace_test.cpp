@@ -51,3 +51,28 @@ TEST(Furnace, MltBidirectionalAlone) {
 }
 TEST(Furnace, BdptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "bdpt"); }
 TEST(Furnace, MmltHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "mmlt"); }
+// pmc with path-space chains among its generations (--pmc-paths, docs/pmc.md
+// "Two state spaces"): whichever family each generation draws, with the
+// probability adapted or fixed, the average of the generations is one image.
+TEST(Furnace, PmcWithErptChains) {
+    RenderSettings st;
+    st.pmc_paths = "erpt";
+    mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pmc", 0, st);
+}
+TEST(Furnace, PmcWithErptChainsHighAlbedo) {
+    RenderSettings st;
+    st.pmc_paths = "erpt";
+    mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "pmc", 0, st);
+}
+TEST(Furnace, PmcWithMltChainsAtAFixedProbability) {
+    RenderSettings st;
+    st.pmc_paths = "mlt";
+    st.path_weight = 0.3;
+    mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pmc", 0, st);
+}
+TEST(Furnace, PmcWithPathChainsAlone) {
+    RenderSettings st;
+    st.pmc_paths = "erpt";
+    st.path_weight = 1;  // no primary-sample chains at all
+    mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "pmc", 0, st);
+}

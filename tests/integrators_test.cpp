@@ -183,12 +183,20 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);
     // mlt also with each kind of move alone: "mlt:0" the bidirectional mutation alone (perturb share 0),
     // "mlt:1" the perturbations alone (share 1: paths none moves stay; the seeds supply ergodicity, as in erpt).
-    for (const char* name : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt", "mlt:0", "mlt:1"}) {
+    // "pmc+erpt", "pmc+mlt": pmc with erpt's or mlt's path chains among its generations (--pmc-paths, the
+    // probability of a path generation adapted).
+    for (const char* name :
+         {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "pmc+erpt", "pmc+mlt", "erpt", "mlt", "mlt:0", "mlt:1"}) {
         std::string integ = name;
         st.perturb_share = 0.5;
+        st.pmc_paths = "none";
         if (integ.rfind("mlt:", 0) == 0) {
             st.perturb_share = std::atof(integ.c_str() + 4);
             integ = "mlt";
+        }
+        if (integ.rfind("pmc+", 0) == 0) {
+            st.pmc_paths = integ.substr(4);
+            integ = "pmc";
         }
         st.integrator = integ;
         Runs x = render_runs(ls, st, w, h);

@@ -234,9 +234,11 @@ TEST(Mlt, PointAndSpotLights) {
 // mlt refuses what its path space does not hold (a sky, paths over 65
 // vertices) with one line naming it.
 TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {
-    auto refuses = [](const mlt_test::LoadedScene& ls, int depth, const char* says) {
+    // mlt, and pmc running mlt's chains (the message names the option).
+    auto refuses = [](const mlt_test::LoadedScene& ls, int depth, const char* says, bool pmc = false) {
         RenderSettings st;
-        st.integrator = "mlt";
+        st.integrator = pmc ? "pmc" : "mlt";
+        st.pmc_paths = pmc ? "mlt" : "none";
         st.spp = 4;
         st.max_depth = depth;
         try {
@@ -250,6 +252,8 @@ TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {
     EnvSpec sky;
     sky.has_color = true;
     refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16, sky), 8, "environment or distant light");
+    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16, sky), 8, "--pmc-paths mlt: the scene", true);
+    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--max-depth 64 at most", true);
 }
 
 }  // namespace

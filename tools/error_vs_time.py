@@ -19,9 +19,11 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def run(mlt, scene, integ, args, stem):
+def run(mlt, scene, spec, args, stem):
+    # An entry of --integrators may carry options of its own joined by '@': pmc@--pmc-paths@erpt.
+    integ, *own = spec.split('@')
     csv_path, stats_path = stem + '.csv', stem + '.json'
-    cmd = [mlt, 'render', scene, '--integrator', integ, '--time', str(args.time), '--reference', args.reference,
+    cmd = [mlt, 'render', scene, '--integrator', integ] + own + ['--time', str(args.time), '--reference', args.reference,
            '--log', csv_path, '--log-every', str(args.log_every), '--stats', stats_path, '--quiet',
            '--width', str(args.width), '--height', str(args.height), '--max-depth', str(args.max_depth),
            '-o', stem + '.exr'] + args.extra
@@ -55,7 +57,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('scene')
     ap.add_argument('--reference', required=True)
-    ap.add_argument('--integrators', default='pt,pssmlt,pmc')
+    ap.add_argument('--integrators', default='pt,pssmlt,pmc',
+                    help="comma-separated; an entry's own options follow it joined by '@' (pmc@--pmc-paths@erpt)")
     ap.add_argument('--time', type=float, default=100)
     ap.add_argument('--at', default='10,30,100', help='times (s) for the table')
     ap.add_argument('--log-every', type=float, default=1.0)
@@ -71,8 +74,10 @@ def main():
     os.makedirs(raw, exist_ok=True)
     times = [float(t) for t in args.at.split(',')]
     results = {}
-    for integ in args.integrators.split(','):
-        results[integ] = run(args.mlt, args.scene, integ, args, os.path.join(raw, f'{name}_{integ}'))
+    for spec in args.integrators.split(','):
+        label = spec.replace('@', ' ')
+        stem = re.sub(r'[^A-Za-z0-9_.+-]+', '_', spec.replace('@--', '+').replace('@', '-'))
+        results[label] = run(args.mlt, args.scene, spec, args, os.path.join(raw, f'{name}_{stem}'))
 
     import matplotlib
     matplotlib.use('Agg')

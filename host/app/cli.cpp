@@ -99,6 +99,10 @@ static const char* kUsage =
     "  --adapt-rate R        pmc: blend of new weights per generation [0: fixed weights]; erpt, mlt: the same for\n"
     "                        three lens-perturbation sizes (0: the middle one alone)\n"
     "  --jump-cap PX         pmc: image-plane jump credited at most when adapting [16]\n"
+    "  --pmc-paths K         pmc: path-space chains beside the primary-sample ones: none, erpt (lens and\n"
+    "                        caustic perturbations) or mlt (with bidirectional mutations and multi-chain) [none]\n"
+    "  --path-weight W|auto  pmc --pmc-paths: the probability that a generation is the path chains'; auto moves\n"
+    "                        it toward the family with the smaller relMSE x time [auto, from 0.5]\n"
     "Ctrl-C stops the render and still writes the image so far.\n";
 
 [[noreturn]] static void usage_error(const std::string& msg) {
@@ -220,6 +224,14 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--perturb-share") st.perturb_share = parse_number(a, next(), 0, 1);
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
         else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
+        else if (a == "--pmc-paths") {
+            st.pmc_paths = next();
+            if (st.pmc_paths != "none" && st.pmc_paths != "erpt" && st.pmc_paths != "mlt")
+                usage_error("--pmc-paths expects none, erpt or mlt");
+        } else if (a == "--path-weight") {
+            std::string v = next();
+            st.path_weight = v == "auto" ? -1 : parse_number(a, v.c_str(), 0, 1);
+        }
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
         else if (a == "--parts") st.reference_parts = (int)parse_number(a, next(), 1, 4096);
         else if (a == "--variance") st.variance_out = next();
@@ -267,6 +279,9 @@ static Prepared prepare(const RenderSettings& st) {
     make_filter(st.filter);
     check_image_format(st.output);
     check_display(st.display);
+    if ((st.pmc_paths != "none" || st.path_weight >= 0) && st.integrator != "pmc")
+        throw InputError("--pmc-paths and --path-weight are pmc options (got --integrator " + st.integrator + ")");
+    if (st.path_weight >= 0 && st.pmc_paths == "none") throw InputError("--path-weight needs --pmc-paths erpt or mlt");
     if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
     if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
         st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")

@@ -66,6 +66,15 @@ std::string kinds_summary(const std::vector<std::string>& names, const std::vect
 std::vector<double> adapt_weights(const std::vector<double>& w, const std::vector<KindTotals>& k, double rate,
                                   double floor);
 
+// pmc --pmc-paths: the next probability of a path generation from the families' relMSE x seconds per
+// generation: a step of kPathWeightRate toward cost_primary^k / (cost_paths^k + cost_primary^k), k from 1 to
+// 4 as `measured` (the generations of the family measured less) goes from 4 to 16, kept within
+// [floor, 1 - floor] (--weight-floor) so both stay measured (pmc.cpp; exposed for tests). The probability
+// stays at its start until each family has kMeasuredGenerations whole generations.
+constexpr double kPathWeightRate = 0.5;
+constexpr int kMeasuredGenerations = 4;
+double next_path_weight(double w, double cost_paths, double cost_primary, double floor, int measured);
+
 RenderStats render_pssmlt(RenderContext& ctx, Film& film);  // also --integrator mmlt
 RenderStats render_pmc(RenderContext& ctx, Film& film);
 RenderStats render_erpt(RenderContext& ctx, Film& film);  // path-space ERPT, lens perturbations (erpt.cpp)
