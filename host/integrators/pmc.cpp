@@ -59,75 +59,84 @@ std::vector<double> adapt_weights(const std::vector<double>& w, const std::vecto
     return out;
 }
 
-// One family's generations (pmc --pmc-paths) summed in two halves by parity:
-// the halves' difference is the realized error of the family's own image.
+static inline double luminance3(const double* c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
+
+// One family's generations (pmc --pmc-paths) summed in two halves by parity,
+// as luminance (4 bytes a pixel a half): the halves' difference is the
+// realized error of the family's own image.
 struct FamilyError {
-    std::vector<double> half[2];
+    std::vector<float> half[2];
     int n[2] = {0, 0};
     double seconds = 0;
     template <class T>
     void add(const std::vector<T>& film, double secs) {
-        std::vector<double>& h = half[n[0] > n[1] ? 1 : 0];
-        if (h.empty()) h.assign(film.size(), 0.0);
-        for (size_t i = 0; i < film.size(); ++i) h[i] += (double)film[i];
-        ++n[&h == &half[1]];
+        int k = n[0] > n[1] ? 1 : 0;
+        std::vector<float>& h = half[k];
+        if (h.empty()) h.assign(film.size() / 3, 0.0f);
+        for (size_t i = 0; i < h.size(); ++i) {
+            double c[3] = {(double)film[3 * i], (double)film[3 * i + 1], (double)film[3 * i + 2]};
+            h[i] += (float)luminance3(c);
+        }
+        ++n[k];
         seconds += secs;
     }
     int count() const { return n[0] + n[1]; }
     bool measured() const { return n[0] > 0 && n[1] > 0; }
-    double at(int k, size_t i) const { return half[k][i] / n[k]; }
+    double at(int k, size_t i) const { return (double)half[k][i] / n[k]; }
 };
 
-// A 5x5 box average of an rgb image (3 doubles a pixel) times `scale`, the
-// part of the box inside the image (two 1-D passes).
-static std::vector<double> box5(const std::vector<double>& img, double scale, int w, int h) {
-    std::vector<double> t(img.size()), out(img.size());
+// The luminance of an rgb film (3 doubles a pixel) times `scale`, averaged
+// over the part of a 5x5 box inside the image (two 1-D passes).
+static std::vector<float> box5_luminance(const std::vector<double>& rgb, double scale, int w, int h) {
+    std::vector<float> l(rgb.size() / 3), t(l.size()), out(l.size());
+    for (size_t i = 0; i < l.size(); ++i) l[i] = (float)(luminance3(&rgb[3 * i]) * scale);
     for (int pass = 0; pass < 2; ++pass) {
-        const std::vector<double>& in = pass ? t : img;
-        std::vector<double>& o = pass ? out : t;
+        const std::vector<float>& in = pass ? t : l;
+        std::vector<float>& o = pass ? out : t;
         for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x)
-                for (int c = 0; c < 3; ++c) {
-                    double sum = 0;
-                    int cnt = 0;
-                    for (int k = -2; k <= 2; ++k) {
-                        int xx = pass ? x : x + k, yy = pass ? y + k : y;
-                        if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
-                        sum += in[((size_t)yy * w + xx) * 3 + c];
-                        ++cnt;
-                    }
-                    o[((size_t)y * w + x) * 3 + c] = sum / cnt * (pass ? 1.0 : scale);
+            for (int x = 0; x < w; ++x) {
+                double sum = 0;
+                int cnt = 0;
+                for (int k = -2; k <= 2; ++k) {
+                    int xx = pass ? x : x + k, yy = pass ? y + k : y;
+                    if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+                    sum += in[(size_t)yy * w + xx];
+                    ++cnt;
                 }
+                o[(size_t)y * w + x] = (float)(sum / cnt);
+            }
     }
     return out;
 }
 
 // Each family's relMSE x seconds per generation (0 until both halves of both
-// families have a generation): the variance V of one generation's image times
-// its mean time. A family's halves are images of variance V/n_k; their
-// difference has V (1/n_0 + 1/n_1). The relMSE's denominator is the render so
-// far (both families) averaged over 5x5 pixels, the same for both families.
-// Measured on the way (30 s, 256x256, against each family alone): a family's
-// own image as the denominator holds its fireflies and caps their terms near 4
-// (it underrated erpt's and pmc's error 3-fold on the door); the render so far
-// unblurred still capped erpt's fireflies on the caustic while erpt's
-// generations were most of it (erpt's cost read 0.12 for 15); the other
-// family's image, or the middle two of the four halves, lack the caustic's hot
-// spot that only some of mlt's generations hold (mlt's cost read 14 for 1.3).
+// families have a generation): the variance V of one generation's image (its
+// luminance) times its mean time. A family's halves are images of variance
+// V/n_k; their difference has V (1/n_0 + 1/n_1). The relMSE's denominator is
+// the render so far (both families) averaged over 5x5 pixels, the same for
+// both families. Measured on the way (30 s, 256x256, against each family
+// alone): a family's own image as the denominator holds its fireflies and caps
+// their terms near 4 (it underrated erpt's and pmc's error 3-fold on the
+// door); the render so far unblurred still capped erpt's fireflies on the
+// caustic while erpt's generations were most of it (erpt's cost read 0.12 for
+// 15); the other family's image, or the middle two of the four halves, lack
+// the caustic's hot spot that only some of mlt's generations hold (mlt's cost
+// read 14 for 1.3).
 static void family_costs(const FamilyError& p, const FamilyError& s, const std::vector<double>& ref, double rs, int w,
                          int h, double* cost_p, double* cost_s) {
-    if (!p.measured() || !s.measured() || p.half[0].size() != s.half[0].size() || ref.size() != p.half[0].size()) return;
-    std::vector<double> r = box5(ref, rs, w, h);
+    const size_t npx = (size_t)w * h;
+    if (!p.measured() || !s.measured() || p.half[0].size() != npx || s.half[0].size() != npx || ref.size() != 3 * npx)
+        return;
+    std::vector<float> r = box5_luminance(ref, rs, w, h);
     double ep = 0, es = 0;
-    for (size_t i = 0; i < p.half[0].size(); ++i) {
-        double den = r[i] * r[i] + 0.01;
+    for (size_t i = 0; i < npx; ++i) {
+        double den = (double)r[i] * r[i] + 0.01;
         double dp = p.at(0, i) - p.at(1, i), ds = s.at(0, i) - s.at(1, i);
         ep += dp * dp / den;
         es += ds * ds / den;
     }
-    const double npx = (double)std::max<size_t>(1, p.half[0].size());
     auto cost = [&](const FamilyError& f, double e) {
-        double V = e / npx * f.n[0] * f.n[1] / (double)f.count();
+        double V = e / (double)std::max<size_t>(1, npx) * f.n[0] * f.n[1] / (double)f.count();
         return V * f.seconds / f.count();
     };
     *cost_p = cost(p, ep);
