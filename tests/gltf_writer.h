@@ -208,3 +208,21 @@ private:
         return out;
     }
 };
+
+// The punctual-light scene of Bdpt.PunctualLightsAndMirror and
+// Mlt.PointAndSpotLights: a diffuse floor, a metal wall (a mirror, or
+// roughness 0.3) and light `kind` 0 a point light, 1 a spot pointing down,
+// 2 a directional light.
+inline MiniGltf punctual_light_scene(bool mirror_wall, int kind) {
+    MiniGltf g;
+    int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+    int metal = g.add_material("[0.9,0.9,0.9,1]", "1", mirror_wall ? "0" : "0.3");
+    g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);
+    g.add_quad({-2, 0, -2}, {2, 0, -2}, {2, 3, -2}, {-2, 3, -2}, {0, 0, 1}, metal);
+    g.set_camera({0, 1, 4}, 0.9f);
+    const float s = 0.7071068f;
+    if (kind == 0) g.set_punctual_light({0.5f, 1.5f, 0}, {0, 0, 0, 1}, 20);
+    if (kind == 1) g.set_punctual_light({0, 2.5f, 0}, {-s, 0, 0, s}, 40, 0.6f);  // pointing down
+    if (kind == 2) g.set_directional_light({-0.5f, 0, 0, 0.8660254f}, 2);
+    return g;
+}

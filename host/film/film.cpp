@@ -9,6 +9,7 @@
 #include <cmath>
 
 #include "error.h"
+#include "metrics.h"
 
 namespace mlt {
 
@@ -45,12 +46,7 @@ std::vector<float> Film::image() const {
     return out;
 }
 
-double Film::mean_luminance() const {
-    std::vector<float> img = image();
-    double l = 0;
-    for (size_t i = 0; i + 2 < img.size(); i += 3) l += 0.2126 * img[i] + 0.7152 * img[i + 1] + 0.0722 * img[i + 2];
-    return img.empty() ? 0.0 : l / (img.size() / 3);
-}
+double Film::mean_luminance() const { return ::mlt::mean_luminance(image()); }
 
 static std::string lower_ext(const std::string& path) {
     auto dot = path.rfind('.');

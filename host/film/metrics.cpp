@@ -8,7 +8,7 @@ namespace mlt {
 
 double mean_luminance(const std::vector<float>& rgb) {
     double l = 0;
-    for (size_t i = 0; i + 2 < rgb.size(); i += 3) l += 0.2126 * rgb[i] + 0.7152 * rgb[i + 1] + 0.0722 * rgb[i + 2];
+    for (size_t i = 0; i + 2 < rgb.size(); i += 3) l += luminance(&rgb[i]);
     return rgb.empty() ? 0.0 : l / (rgb.size() / 3);
 }
 

@@ -14,6 +14,11 @@ struct ImageError {
 // x and r: linear rgb, 3 floats per pixel, same size.
 ImageError image_error(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
+// Rec. 709 luminance of one rgb triple.
+template <class T>
+inline double luminance(const T* rgb) {
+    return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
+}
 // What a reference r with per-pixel, per-channel variance var adds to the
 // expected relMSE of any independent image measured against it.
 double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var);

@@ -90,6 +90,8 @@ struct EnergyChainTotals {
     int nkinds = 0;
     struct Kind {
         double proposed = 0, accepted = 0, jump = 0;
+        double acceptance() const { return proposed > 0 ? accepted / proposed : 0.0; }
+        double mean_jump() const { return accepted > 0 ? jump / accepted : 0.0; }  // pixels, of the accepted moves
     } kinds[4];
     unsigned long long immobile = 0;
     std::vector<long long> chains_history;  // the first device's

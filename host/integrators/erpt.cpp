@@ -95,6 +95,10 @@ EnergyChains mlt_chains_config(const RenderContext& ctx) {
 }
 
 namespace {
+// Counters of kind k in the chain kernels' stats (erpt.cl, mlt.cl): accepted, proposed, summed per-chain mean
+// jump x 1024.
+const int kAcceptedAt[4] = {0, 5, 8, 11}, kProposedAt[4] = {1, 6, 9, 12}, kJumpAt[4] = {3, 7, 10, 13};
+
 SceneInfo energy_scene_info(const RenderContext& ctx) {
     const RenderSettings& st = ctx.settings;
     return make_scene_info(ctx.scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
@@ -189,7 +193,8 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
     out.chains = list.size();
     out.energy = total;
     out.ed = ed;
-    out.proposed = (unsigned long long)out.cs[1] + out.cs[6] + out.cs[9] + out.cs[12];
+    out.proposed = 0;
+    for (int k : kProposedAt) out.proposed += out.cs[k];
 }
 
 EnergyChainTotals::EnergyChainTotals(const EnergyChains& c, const RenderSettings& st)
@@ -199,12 +204,10 @@ EnergyChainTotals::EnergyChainTotals(const EnergyChains& c, const RenderSettings
 
 void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_device, const RenderSettings& st,
                             std::vector<double>& lens_w, std::vector<double>& angle_w) {
-    // Counters of kind k in the chain kernels' stats: accepted, proposed, summed per-chain mean jump x 1024.
-    static const int acc_at[4] = {0, 5, 8, 11}, prop_at[4] = {1, 6, 9, 12}, jump_at[4] = {3, 7, 10, 13};
     for (int k = 0; k < nkinds; ++k) {
-        kinds[k].proposed += g.cs[prop_at[k]];
-        kinds[k].accepted += g.cs[acc_at[k]];
-        kinds[k].jump += (double)g.cs[jump_at[k]] / 1024.0 * (double)L;
+        kinds[k].proposed += g.cs[kProposedAt[k]];
+        kinds[k].accepted += g.cs[kAcceptedAt[k]];
+        kinds[k].jump += (double)g.cs[kJumpAt[k]] / 1024.0 * (double)L;
     }
     immobile += g.cs[2];
     lens_f.update(g.cs, L, first_device, st, lens_w);
@@ -217,8 +220,7 @@ std::string EnergyChainTotals::json(const Scene& scene) const {
     std::ostringstream o;
     o << "  \"kinds\": [";
     for (int k = 0; k < nkinds; ++k) {
-        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
-        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
+        double acc = kinds[k].acceptance(), jump = kinds[k].mean_jump();
         std::string name = cfg.kinds[k];
         name = name.substr(0, name.find(' '));
         o << (k ? ", " : "") << "{\"name\": \"" << name << "\", \"proposed\": " << kinds[k].proposed
@@ -242,8 +244,7 @@ std::string EnergyChainTotals::json(const Scene& scene) const {
 std::string EnergyChainTotals::text() const {
     std::string t = "  ";
     for (int k = 0; k < nkinds; ++k) {
-        double acc = kinds[k].proposed > 0 ? kinds[k].accepted / kinds[k].proposed : 0.0;
-        double jump = kinds[k].accepted > 0 ? kinds[k].jump / kinds[k].accepted : 0.0;
+        double acc = kinds[k].acceptance(), jump = kinds[k].mean_jump();
         char b[160];
         std::snprintf(b, sizeof b, "%s%s: %.0f proposed, accepted %.3f, mean jump %.2f px", k ? "; " : "",
                       cfg.kinds[k], kinds[k].proposed, acc, jump);

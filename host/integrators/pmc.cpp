@@ -25,6 +25,7 @@
 
 #include "chain_render.h"
 #include "energy_chains.h"
+#include "metrics.h"
 #include "population.h"
 #include "resample.h"
 
@@ -59,8 +60,6 @@ std::vector<double> adapt_weights(const std::vector<double>& w, const std::vecto
     return out;
 }
 
-static inline double luminance3(const double* c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
-
 // One family's generations (pmc --pmc-paths) summed in two halves by parity,
 // as luminance (4 bytes a pixel a half): the halves' difference is the
 // realized error of the family's own image.
@@ -73,14 +72,12 @@ struct FamilyError {
         int k = n[0] > n[1] ? 1 : 0;
         std::vector<float>& h = half[k];
         if (h.empty()) h.assign(film.size() / 3, 0.0f);
-        for (size_t i = 0; i < h.size(); ++i) {
-            double c[3] = {(double)film[3 * i], (double)film[3 * i + 1], (double)film[3 * i + 2]};
-            h[i] += (float)luminance3(c);
-        }
+        for (size_t i = 0; i < h.size(); ++i) h[i] += (float)luminance(&film[3 * i]);
         ++n[k];
         seconds += secs;
     }
     int count() const { return n[0] + n[1]; }
+    double mean_seconds() const { return seconds / count(); }
     bool measured() const { return n[0] > 0 && n[1] > 0; }
     double at(int k, size_t i) const { return (double)half[k][i] / n[k]; }
 };
@@ -89,7 +86,7 @@ struct FamilyError {
 // over the part of a 5x5 box inside the image (two 1-D passes).
 static std::vector<float> box5_luminance(const std::vector<double>& rgb, double scale, int w, int h) {
     std::vector<float> l(rgb.size() / 3), t(l.size()), out(l.size());
-    for (size_t i = 0; i < l.size(); ++i) l[i] = (float)(luminance3(&rgb[3 * i]) * scale);
+    for (size_t i = 0; i < l.size(); ++i) l[i] = (float)(luminance(&rgb[3 * i]) * scale);
     for (int pass = 0; pass < 2; ++pass) {
         const std::vector<float>& in = pass ? t : l;
         std::vector<float>& o = pass ? out : t;
@@ -137,7 +134,7 @@ static void family_costs(const FamilyError& p, const FamilyError& s, const std::
     }
     auto cost = [&](const FamilyError& f, double e) {
         double V = e / (double)std::max<size_t>(1, npx) * f.n[0] * f.n[1] / (double)f.count();
-        return V * f.seconds / f.count();
+        return V * f.mean_seconds();
     };
     *cost_p = cost(p, ep);
     *cost_s = cost(s, es);
@@ -197,8 +194,6 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         // --pmc-paths: each family's realized error, and its relMSE x seconds per generation from it
         FamilyError paths, primary;
         double cost_paths = 0, cost_primary = 0;
-        double seconds_paths = 0, seconds_primary = 0;  // of the whole generations of each family
-        int whole_paths = 0, whole_primary = 0;
     };
     std::vector<DeviceShare> shares(ctx.devices.size());
     std::vector<std::vector<double>> weight_history;  // device 0's
@@ -302,8 +297,8 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                 // (timings, not image values): generations of different lengths then weigh by the time in them,
                 // as the time-share of each family is what the cost rule below compares.
                 double c = (double)nseed0;
-                if (paths && me.whole_paths > 0 && me.whole_primary > 0)
-                    c *= (me.seconds_paths / me.whole_paths) / (me.seconds_primary / me.whole_primary);
+                if (paths && me.paths.count() > 0 && me.primary.count() > 0)
+                    c *= me.paths.mean_seconds() / me.primary.mean_seconds();
                 if (paths)
                     for (size_t i = 0; i < local.size(); ++i) sh.film[i] += c * (double)pg.film[i];
                 else
@@ -336,8 +331,6 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                     }
                 }
                 if (ptot && frac >= 1) {
-                    (paths ? me.seconds_paths : me.seconds_primary) += seconds;
-                    ++(paths ? me.whole_paths : me.whole_primary);
                     // Each family's relMSE x seconds per generation (docs/pmc.md, "Two state spaces"): a
                     // constant of the family and the scene, whose ratio is their equal-time error ratio.
                     if (paths) me.paths.add(pg.film, seconds);
