@@ -146,6 +146,7 @@ static inline BdVertex bd_vertex(const Scene* s, const Hit* h, float3 o, float3 
 /* The walk's state between vertices. */
 typedef struct {
     float3 o, d, beta;
+    float eta_scale;           /* camera walks: eta^2 of the refractions so far (rr_survival); light walks: 1 */
     float dvcm, dvc;
     int finite;                /* the ray left a point (dvcm takes the distance at the hit) */
     int env_first;             /* it left the environment */
@@ -199,6 +200,7 @@ static inline int bd_scatter(const Scene* s, Sampler* smp, int i, const BdVertex
         w->dvcm = bd_mis(1.0f / bs.pdf);
     }
     w->beta = v->beta * weight;
+    if (!light) w->eta_scale *= bs.eta2;  /* the adjoint undid the radiance scale above */
     w->spec = v->spec | bs.is_delta;
     if (!(max3(w->beta) > 0.0f) || !isfinite(max3(w->beta))) return 0;
     w->o = offset_ray_origin(v->p, dot(wi, v->ng) > 0.0f ? v->ng : -v->ng, s->info->scene_center.w);
@@ -214,6 +216,7 @@ static inline BdWalk bd_camera_start(const Scene* s, float fx, float fy) {
     BdWalk w;
     w.d = camera_ray(c, fx, fy, &w.o);
     w.beta = (float3)(1.0f);
+    w.eta_scale = 1.0f;
     w.dvc = 0.0f;
     /* Light tracing cannot reach an orthographic camera (its directions are a delta). */
     float cz = dot(w.d, c.forward.xyz);
@@ -257,6 +260,7 @@ static inline float bd_emit_pdf(const Scene* s, const __global Light* l, float3 
 /* y0 and the first ray of a light subpath from the light stream's first 5 numbers. */
 static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
     if (s->info->num_lights == 0) return 0;
+    w->eta_scale = 1.0f;
     const __global Light* l = s->lights + pick_light(s, sampler_get(smp, bd_dim(BD_LIGHT, 0)));
     float u1 = sampler_get(smp, bd_dim(BD_LIGHT, 1)), u2 = sampler_get(smp, bd_dim(BD_LIGHT, 2));
     float u3 = sampler_get(smp, bd_dim(BD_LIGHT, 3)), u4 = sampler_get(smp, bd_dim(BD_LIGHT, 4));
@@ -439,13 +443,15 @@ static inline float3 bd_to_camera(const Scene* s, const BdVertex* y, int mis, fl
     return bd_visible(s, y->p, y->ng, c.position.xyz, (float3)(0.0f), rays) ? val : (float3)(0.0f);
 }
 
-/* Russian roulette on a throughput ratio (bdpt only; pt's rule). Returns 0 to stop. */
+/* Russian roulette on a throughput ratio (bdpt only; pt's law, rr_survival,
+ * with the camera walk's eta^2 divided out). Returns 0 to stop. */
 static inline int bd_roulette(const Scene* s, Sampler* smp, int dim, int bounce, float ratio, BdWalk* w) {
     /* dim: the bounce's fourth number */
-    if (bounce + 1 < s->info->rr_depth || !(ratio < 1.0f)) return 1;
-    float q = fmax(0.05f, 1.0f - ratio);
-    if (sampler_get(smp, dim) < q) return 0;
-    w->beta /= 1.0f - q;
+    if (bounce + 1 < s->info->rr_depth) return 1;
+    float p = rr_survival(ratio, w->eta_scale);
+    if (!(p < 1.0f)) return 1;
+    if (sampler_get(smp, dim) >= p) return 0;
+    w->beta /= p;
     return 1;
 }
 

@@ -86,6 +86,7 @@ static inline float3 pt_nee(const Scene* s, Sampler* smp, int base, float3 p, co
  * point and frame normal). */
 typedef struct {
     float3 o, d, beta;
+    float eta_scale;  /* product of eta^2 over the refractions so far (rr_survival) */
     float prev_pdf;
     int prev_delta;
     float3 prev_p, prev_n;
@@ -95,11 +96,22 @@ static inline PtWalk pt_start(const Scene* s, float fx, float fy) {
     PtWalk w;
     w.d = camera_ray(s->info->camera, fx, fy, &w.o);
     w.beta = (float3)(1.0f);
+    w.eta_scale = 1.0f;
     w.prev_pdf = 0.0f;
     w.prev_delta = 1;
     w.prev_p = w.o;
     w.prev_n = (float3)(0.0f, 0.0f, 1.0f);  /* read only after a surface */
     return w;
+}
+
+/* Russian roulette on the walk from the number u (rr_survival): 0 ends the
+ * path, else the throughput is divided by the survival probability. */
+static inline int pt_roulette(float u, PtWalk* w) {
+    float p = rr_survival(max3(w->beta), w->eta_scale);
+    if (p >= 1.0f) return 1;
+    if (u >= p) return 0;
+    w->beta /= p;
+    return 1;
 }
 
 /* BSDF sampling and Russian roulette at vertex v of surface point p (depth
@@ -117,18 +129,9 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
     float side = dot(wi_w, v->ng) * dot(v->wo_w, v->ng);
     if (reflect ? side <= 0.0f : side >= 0.0f) return 0;
     w->beta *= bs->weight;
+    w->eta_scale *= bs->eta2;
     if (!(max3(w->beta) > 0.0f) || !isfinite(max3(w->beta))) return 0;
-    /* Russian roulette on the throughput, only while it is below one (pbrt-v3
-     * §14.5.1): rouletting a throughput of one or more with the 5% floor would
-     * let the compensated weights grow geometrically on high-albedo paths
-     * (unbiased, but so heavy-tailed that an albedo-0.99 furnace came out 15%
-     * low at 16k samples). */
-    float bmax = max3(w->beta);
-    if (depth + 1 >= info->rr_depth && bmax < 1.0f) {
-        float q = fmax(0.05f, 1.0f - bmax);
-        if (sampler_get(smp, base + DIM_RR) < q) return 0;
-        w->beta /= 1.0f - q;
-    }
+    if (depth + 1 >= info->rr_depth && !pt_roulette(sampler_get(smp, base + DIM_RR), w)) return 0;
     w->o = offset_ray_origin(p, dot(wi_w, v->ng) > 0.0f ? v->ng : -v->ng, info->scene_center.w);
     w->d = wi_w;
     w->prev_pdf = bs->pdf;

@@ -40,6 +40,9 @@ typedef struct {
     float3 weight;        /* f * |cos| / pdf, or the delta lobe's throughput */
     float pdf;            /* solid-angle pdf, or the lobe probability for a delta */
     float pdf_rev;        /* bsdf_sample_bidir: the pdf of sampling wo from wi (non-delta) */
+    float eta2;           /* solid refraction: eta^2 (eta = n far side / n wo side), the radiance
+                           * scale weight divides by; 1 otherwise. Russian roulette multiplies it
+                           * back (pbrt-v3's etaScale) so a path in glass is not cut for the units. */
     int is_delta;
     int valid;
 } BsdfSample;
@@ -295,6 +298,7 @@ MLT_FN BsdfSample bsdf_sample_impl(const BsdfParams* p, float3 wo_in, float u_lo
     s.weight = make_float3(0.0f, 0.0f, 0.0f);
     s.pdf = 0.0f;
     s.pdf_rev = 0.0f;
+    s.eta2 = 1.0f;
     s.is_delta = 0;
     s.valid = 0;
     float flip = wo_in.z < 0.0f ? -1.0f : 1.0f;
@@ -331,6 +335,7 @@ MLT_FN BsdfSample bsdf_sample_impl(const BsdfParams* p, float3 wo_in, float u_lo
             } else {
                 if (!refract_local(wo, make_float3(0.0f, 0.0f, 1.0f), eta, &wi)) return s;
                 scale /= eta * eta;
+                s.eta2 = eta * eta;
             }
             s.wi = make_float3(wi.x, wi.y, wi.z * flip);
             s.weight = p->base * scale;
@@ -346,6 +351,7 @@ MLT_FN BsdfSample bsdf_sample_impl(const BsdfParams* p, float3 wo_in, float u_lo
             wi = make_float3(wr.x, wr.y, -wr.z);
         } else {
             if (!refract_local(wo, h, eta, &wi) || wi.z >= 0.0f) return s;
+            s.eta2 = eta * eta;  /* bsdf_eval's btdf holds 1/eta^2 (Walter et al. 2007 eq. 21 for radiance) */
         }
     }
     wi = make_float3(wi.x, wi.y, wi.z * flip);

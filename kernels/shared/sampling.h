@@ -14,6 +14,19 @@ MLT_FN float max3(float3 v) { return fmax(v.x, fmax(v.y, v.z)); }
 MLT_FN float luminance(float3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
 MLT_FN float safe_sqrt(float x) { return sqrt(fmax(x, 0.0f)); }
 
+/* Russian roulette's survival probability for a path of throughput maximum
+ * bmax whose refractions scaled its radiance by 1/eta_scale (the product of
+ * their eta^2): pbrt-v3 §14.5.1 with its etaScale. Paths are cut only while
+ * bmax * eta_scale < 1 (rouletting throughputs of one or more lets the
+ * compensated weights grow geometrically on high-albedo paths: an
+ * albedo-0.99 furnace came out 15% low at 16k samples), and survive with
+ * at most 0.95. A path entering glass of eta 1.5 keeps its chance instead of
+ * dropping to 1/2.25 of it and leaving with 2.25x the weight. */
+MLT_FN float rr_survival(float bmax, float eta_scale) {
+    float r = bmax * eta_scale;
+    return r < 1.0f ? fmin(0.95f, r) : 1.0f;
+}
+
 /* Orthonormal basis from a unit normal (Duff et al. 2017, JCGT 6(1)). */
 MLT_FN void make_frame(float3 n, float3* t, float3* b) {
     float sign = n.z >= 0.0f ? 1.0f : -1.0f;
