@@ -299,6 +299,20 @@ TEST(Cli, PmcPathOptionsAreChecked) {
     EXPECT_NE(b.err.find("--pmc-paths"), std::string::npos) << b.err;
 }
 
+// --sampler: a name it knows, and only where it applies (pt, bdpt, mmlt --hybrid's bdpt part).
+TEST(Cli, SamplerOptionIsChecked) {
+    std::string out = quote(fresh_output("cli_sampler.png"));
+    Result r = run_mlt("sampler_bad", "render " + cornell() + " --sampler halton -o " + out + " --quiet");
+    EXPECT_EQ(r.rc, 1);
+    expect_one_line_error(r, {"--sampler", "halton", "sobol", "independent"});
+    Result c = run_mlt("sampler_chains", "render " + cornell() + " --integrator pssmlt --sampler sobol -o " + out + " --quiet");
+    EXPECT_EQ(c.rc, 1);
+    expect_one_line_error(c, {"--sampler", "pssmlt"});
+    Result ok = run_mlt("sampler_ok", "render " + cornell() + " --width 16 --height 16 --spp 2 --sampler independent -o " + out +
+                                          " --quiet");
+    EXPECT_EQ(ok.rc, 0) << ok.err;
+}
+
 TEST(Cli, FolderAsSceneIsOneLineError) {
     mlt_test::ensure_tmp_dir();
     std::string dir = mlt_test::tmp_path("");

@@ -67,7 +67,7 @@ std::string furnace_scene(double albedo, double emission, double scale, double o
 }
 
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd, const mlt::RenderSettings& base) {
+                   double max_rel_sd, const mlt::RenderSettings& base, double precision) {
     SCOPED_TRACE(integrator + " " + path);
     auto ls = load(path, 24, 24, base.env);
     mlt::RenderSettings st = base;
@@ -90,7 +90,7 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
     double tol = 5.0 * sd / std::sqrt(n / 3.0) + 1e-4 * expected;
     // Measured for PMC: 2.004, 1.995, 1.996 with 117k chains at 8192 spp; ~2.03
     // with ~3.5k chains at 256 spp.
-    tol += pmc_mean_tolerance(rs, expected);
+    tol += pmc_mean_tolerance(rs, expected) + precision;
     EXPECT_NEAR(mean, expected, tol);
     // Each pixel within 6 pixel standard deviations (pt), and the spread itself small.
     // Chains splat in correlated runs, so their pixel errors are heavier-tailed

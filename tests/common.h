@@ -58,7 +58,8 @@ std::string furnace_scene(double albedo, double emission, double scale = 1.0, do
 // standard errors) and every pixel against 6 pixel standard deviations.
 // max_rel_sd bounds the pixel spread (default: 0.1 of the answer for pt, 0.3 for chains);
 // other settings come from base.
+// precision: an allowance added to the mean's tolerance (a scene far from the origin).
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd = 0, const mlt::RenderSettings& base = mlt::RenderSettings());
+                   double max_rel_sd = 0, const mlt::RenderSettings& base = mlt::RenderSettings(), double precision = 0);
 
 }  // namespace mlt_test

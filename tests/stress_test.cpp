@@ -22,7 +22,13 @@ class FurnaceScale : public ::testing::TestWithParam<std::pair<double, double>> 
 TEST_P(FurnaceScale, AnalyticForEveryIntegrator) {
     auto [scale, offset] = GetParam();
     std::string path = mlt_test::furnace_scene(0.5, 1.0, scale, offset);
-    for (const char* integ : kIntegrators) mlt_test::check_furnace(path, 2.0, 256, 64, integ);
+    // 1e6 from the origin, positions carry an ulp of 0.0625: bdpt's connections
+    // (distances between two such points) read +0.25% there (4096 spp, with
+    // either sampler and before the Sobol' one), seen once the quasi-random
+    // sampler took the noise below it; 0.5% is allowed for that.
+    double precision = offset > 0 ? 0.005 * 2.0 : 0.0;
+    for (const char* integ : kIntegrators)
+        mlt_test::check_furnace(path, 2.0, 256, 64, integ, 0, mlt::RenderSettings(), precision);
 }
 
 std::string scale_case_name(const ::testing::TestParamInfo<std::pair<double, double>>& info) {

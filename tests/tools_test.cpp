@@ -70,16 +70,18 @@ TEST(Tools, RenderLogsErrorAndReferenceEstimatesItsOwn) {
 
 // The variance `mlt reference --parts N --variance` writes is the variance of
 // its pixels: two references with other seeds differ by (A - B)^2 with
-// expectation var_A + var_B. Over 24x24 pixels (their channels strongly
-// correlated) and variances from 8 parts, the ratio of the means is 1 within
-// about 6% (one standard deviation); [0.7, 1.4] is five of those.
+// expectation var_A + var_B. Over 48x48 pixels and variances from 8 parts the
+// ratio of the sums is 1 within [0.7, 1.4]. (The Sobol' sampler leaves the
+// variance in the few pixels on edges, where the pixel's integrand is not
+// smooth; at 24x24 ten pixels held 78% of it and the ratio spread over
+// 0.5-1.9 across seeds; at 48x48 four pairs gave 0.88-1.19.)
 TEST(Tools, ReferenceVarianceMatchesTheSpreadOfIndependentReferences) {
     std::string a = mlt_test::tmp_path("var_a.exr"), b = mlt_test::tmp_path("var_b.exr");
     std::string va = mlt_test::tmp_path("var_a_var.exr"), vb = mlt_test::tmp_path("var_b_var.exr");
     int rc = 0;
     for (int k = 0; k < 2; ++k) {
         std::string out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
-                                                " --width 24 --height 24 --spp 256 --parts 8 --quiet --seed " +
+                                                " --width 48 --height 48 --spp 256 --parts 8 --quiet --seed " +
                                                 std::to_string(5 + k) + " -o " + (k ? b : a) + " --variance " + (k ? vb : va),
                                             &rc);
         ASSERT_EQ(rc, 0) << out;

@@ -58,6 +58,7 @@ static const char* kUsage =
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
+    "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
     "                        (mpirun -np N mlt render ...: N ranks render one image, rank 0 writes it; docs/mpi.md)\n"
@@ -200,6 +201,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--time") st.time_limit = parse_number(a, next(), 1e-3, 1e7);
         else if (a == "--max-depth") st.max_depth = (int)parse_number(a, next(), 0, 100000);
         else if (a == "--rr-depth") st.rr_depth = (int)parse_number(a, next(), 0, 100000);
+        else if (a == "--sampler") st.sampler = next();
         else if (a == "--seed") st.seed = (uint32_t)parse_number(a, next(), 0, 4294967295.0);
         else if (a == "--device") st.devices = next();
         else if (a == "--width") st.width = (int)parse_number(a, next(), 1, 16384);
@@ -283,6 +285,11 @@ static Prepared prepare(const RenderSettings& st) {
         throw InputError("--pmc-paths and --path-weight are pmc options (got --integrator " + st.integrator + ")");
     if (st.path_weight >= 0 && st.pmc_paths == "none") throw InputError("--path-weight needs --pmc-paths erpt or mlt");
     if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
+    if (!st.sampler.empty()) {
+        sampler_mode(st.sampler);
+        if (st.integrator != "pt" && st.integrator != "bdpt" && !(st.integrator == "mmlt" && st.hybrid > 0))
+            throw InputError("--sampler is a pt and bdpt option (got --integrator " + st.integrator + ")");
+    }
     if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
         st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")
         throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt");

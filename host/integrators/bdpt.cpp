@@ -30,6 +30,7 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
     bd.max_pending = 16;
     const int depth = ctx.settings.max_depth;
     const unsigned seed = ctx.settings.seed;
+    const int mode = sampler_mode(ctx.settings.sampler);
     const size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
     bd.make = [=](Device& dev, const GpuScene& gs, Program& prog, Buffer& film_buf, Buffer& rays) {
         cl_kernel k = prog.kernel("bdpt");
@@ -38,7 +39,7 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
             dev.alloc(batch * std::max(1, depth) * sizeof(LightVertex), nullptr, "BDPT light vertices"));
         SamplePass p;
         p.scratch_bytes = lverts->bytes();
-        p.run = [&dev, &gs, &film_buf, &rays, k, batch, lverts, seed, npix](unsigned first, unsigned n) {
+        p.run = [&dev, &gs, &film_buf, &rays, k, batch, lverts, seed, mode, npix](unsigned first, unsigned n) {
             for (size_t off = 0; off < npix; off += batch) {
                 size_t count = std::min(batch, npix - off);
                 cl_uint i = gs.bind(k, 0);
@@ -46,6 +47,7 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
                 set_arg(k, i++, *lverts);
                 set_arg(k, i++, rays);
                 set_arg(k, i++, (cl_uint)seed);
+                set_arg(k, i++, (cl_int)mode);
                 set_arg(k, i++, (cl_uint)off);
                 set_arg(k, i++, (cl_uint)count);
                 set_arg(k, i++, (cl_uint)first);

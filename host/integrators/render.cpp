@@ -318,6 +318,12 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     return rs;
 }
 
+int sampler_mode(const std::string& name) {
+    if (name.empty() || name == "sobol") return SAMPLER_SOBOL;
+    if (name == "independent") return SAMPLER_PT;
+    throw InputError("--sampler '" + name + "': expected sobol or independent");
+}
+
 RenderStats render_pt(RenderContext& ctx, Film& film) {
     SampleIntegrator pt;
     pt.name = "pt";
@@ -326,11 +332,13 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
         cl_kernel k = prog.kernel("pt");
         size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
         SamplePass p;
-        p.run = [&dev, &gs, &film_buf, &rays, k, npix, seed = ctx.settings.seed](unsigned first, unsigned n) {
+        p.run = [&dev, &gs, &film_buf, &rays, k, npix, seed = ctx.settings.seed,
+                 mode = sampler_mode(ctx.settings.sampler)](unsigned first, unsigned n) {
             cl_uint i = gs.bind(k, 0);
             set_arg(k, i++, film_buf);
             set_arg(k, i++, rays);
             set_arg(k, i++, (cl_uint)seed);
+            set_arg(k, i++, (cl_int)mode);
             set_arg(k, i++, (cl_uint)first);
             set_arg(k, i++, (cl_uint)n);
             dev.run(k, npix);

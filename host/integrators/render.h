@@ -113,6 +113,10 @@ struct SampleIntegrator {
 };
 RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrator& integ);
 
+// --sampler for pt and bdpt: "sobol" or "" (the default) -> SAMPLER_SOBOL,
+// "independent" -> SAMPLER_PT (types.h); anything else is an InputError.
+int sampler_mode(const std::string& name);
+
 RenderStats render_pt(RenderContext& ctx, Film& film);
 RenderStats render_bdpt(RenderContext& ctx, Film& film);
 

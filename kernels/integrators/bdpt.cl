@@ -8,7 +8,7 @@
 #include "bdpt.h"
 
 __kernel void bdpt(SCENE_PARAMS, __global float* film, __global LightVertex* lverts, __global uint* ray_count,
-                   uint seed, uint first_pixel, uint count, uint first_sample, uint spp) {
+                   uint seed, int sampler, uint first_pixel, uint count, uint first_sample, uint spp) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
@@ -20,7 +20,7 @@ __kernel void bdpt(SCENE_PARAMS, __global float* film, __global LightVertex* lve
     float3 sum = (float3)(0.0f);
     __global LightVertex* lv = lverts + (size_t)id * (size_t)max(1, info->max_depth);
     for (uint k = 0; k < spp; ++k) {
-        Sampler smp = sampler_pt(seed, 0x62647074u, pix, first_sample + k);
+        Sampler smp = sampler_pixel(seed, 0x62647074u, pix, first_sample + k, sampler);
         int nl = bd_light_walk(&s, &smp, lv, film, &rays);
         float fx = px + sampler_get(&smp, 0), fy = py + sampler_get(&smp, 1);
         float3 c = bd_camera_walk(&s, &smp, fx, fy, lv, nl, &rays);

@@ -1,9 +1,9 @@
-/* pt.cl: one path-tracing pass, one work item per pixel.
+/* pt.cl: one path-tracing pass, one work item per pixel (sampler: SAMPLER_PT or SAMPLER_SOBOL).
  * reads: scene buffers; writes: film (adds spp filtered samples per pixel), ray_count. */
 #include "path.h"
 #include "film.h"
 
-__kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, uint seed,
+__kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, uint seed, int sampler,
                  uint first_sample, uint spp) {
     int pix = get_global_id(0);
     Scene s = make_scene(SCENE_ARGS);
@@ -13,7 +13,7 @@ __kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, u
     float3 sum = (float3)(0.0f);
     uint rays = 0;
     for (uint k = 0; k < spp; ++k) {
-        Sampler smp = sampler_pt(seed, 0u, (uint)pix, first_sample + k);
+        Sampler smp = sampler_pixel(seed, 0u, (uint)pix, first_sample + k, sampler);
         float fx = (float)px + sampler_get(&smp, 0), fy = (float)py + sampler_get(&smp, 1);
         float3 c = trace_path(&s, &smp, fx, fy, &rays);
         if (!(c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f) || !isfinite(c.x + c.y + c.z)) continue;

@@ -1,6 +1,8 @@
 /* sampler.h: where the path generator's primary sample numbers come from.
  * trace_path (path.h) reads dimension d through sampler_get and nothing else:
  *   SAMPLER_PT     independent numbers of (pixel, sample): the path tracer
+ *                  (--sampler independent), and tests
+ *   SAMPLER_SOBOL  (pixel, sample)'s scrambled Sobol' points: pt and bdpt by default
  *   SAMPLER_SEED   independent numbers of seed sample j of generation g, film
  *                  dimensions stratified over the pixels unless width is 0
  *                  (bootstrap, PMC seeds);
@@ -15,9 +17,6 @@
 #include "shared/sampling.h"
 #include "shared/types.h"
 
-#define SAMPLER_PT 0
-#define SAMPLER_SEED 1
-#define SAMPLER_CHAIN 2
 
 /* A population's primary-sample rows, dimension-major: dimension d of chain i
  * is at d * stride + i. b* hold the values a pending proposal replaced. */
@@ -55,6 +54,63 @@ static inline float independent_u(Sampler* s, int dim, uint stream) {
     return uint_to_unit(lane == 0 ? s->lanes.x : lane == 1 ? s->lanes.y : lane == 2 ? s->lanes.z : s->lanes.w);
 }
 
+/* Owen-scrambled Sobol' points for the path tracer (SAMPLER_SOBOL), padded
+ * (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT 9(4)): the
+ * film point and each bounce's light and BSDF pairs (numbers 1, 2 of every
+ * four after the camera's) are the first two Sobol' dimensions, a (0,2)
+ * sequence, under a nested uniform scramble of their own; the other numbers
+ * are scrambled van der Corput points. Each pair also shuffles the sample
+ * index by its own scramble, which keeps every aligned power-of-two run of
+ * samples a stratified net and makes the pairs independent of each other.
+ * Every number is uniform on [0,1), so the estimator stays unbiased. */
+static inline uint qmc_reverse_bits(uint x) {
+    x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+    x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+    x = ((x >> 4) & 0x0f0f0f0fu) | ((x & 0x0f0f0f0fu) << 4);
+    x = ((x >> 8) & 0x00ff00ffu) | ((x & 0x00ff00ffu) << 8);
+    return (x >> 16) | (x << 16);
+}
+/* Laine and Karras' permutation (as improved by Burley 2020): bit k of the
+ * result depends on bits k and below of x only. */
+static inline uint qmc_lk_permute(uint x, uint seed) {
+    x += seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return x;
+}
+/* Nested uniform (Owen) scramble of a 32-bit binary fraction: each digit
+ * flipped by a hash of the digits above it. */
+static inline uint qmc_owen(uint x, uint seed) { return qmc_reverse_bits(qmc_lk_permute(qmc_reverse_bits(x), seed)); }
+/* Sobol's second dimension of index i (direction numbers v_1 = 2^31, v_{j+1} = v_j ^ (v_j >> 1)). */
+static inline uint qmc_sobol1(uint i) {
+    uint r = 0u;
+    for (uint v = 0x80000000u; i; i >>= 1, v ^= v >> 1)
+        if (i & 1u) r ^= v;
+    return r;
+}
+static inline float sobol_u(Sampler* s, int dim) {
+    int pair, comp, two;
+    if (dim < CAMERA_DIMS) { pair = dim & ~1; comp = dim & 1; two = 1; }
+    else {
+        int r = dim & 3;  /* CAMERA_DIMS is a multiple of four */
+        two = r == 1 || r == 2;
+        pair = two ? dim - r + 1 : dim;
+        comp = two ? r - 1 : 0;
+    }
+    if ((uint)pair != s->block) {  /* both numbers of a pair at once (the path reads them together) */
+        /* The pair's three scramble seeds from one Philox call of (key, pixel, pair): independent
+         * for every seed, device, pixel and pair. */
+        Rand4 key = rng4(s->k0, s->k1, s->a, 0u, (uint)pair, RNG_SOBOL);
+        uint i = qmc_owen(s->b, key.x);
+        s->lanes.x = qmc_owen(qmc_reverse_bits(i), key.y);
+        if (two) s->lanes.y = qmc_owen(qmc_sobol1(i), key.z);
+        s->block = (uint)pair;
+    }
+    return uint_to_unit(comp ? s->lanes.y : s->lanes.x);
+}
+
 /* Seed/bootstrap sample j: film coordinates stratified over the pixels
  * (j mod W*H), every other dimension independent. Callers draw a whole
  * multiple of W*H samples, so every pixel gets the same number and the film
@@ -78,6 +134,14 @@ static inline Sampler sampler_pt(uint k0, uint k1, uint pixel, uint sample) {
     return s;
 }
 
+/* Sample `sample` of a pixel for pt and bdpt: independent numbers
+ * (SAMPLER_PT) or the pixel's scrambled Sobol' points (SAMPLER_SOBOL). */
+static inline Sampler sampler_pixel(uint k0, uint k1, uint pixel, uint sample, int mode) {
+    Sampler s = sampler_pt(k0, k1, pixel, sample);
+    if (mode == SAMPLER_SOBOL) s.mode = SAMPLER_SOBOL;
+    return s;
+}
+
 static inline Sampler sampler_seed(uint k0, uint k1, uint j, uint g, int w, int h) {
     Sampler s = sampler_pt(k0, k1, j, g);
     s.mode = SAMPLER_SEED;
@@ -88,6 +152,7 @@ static inline Sampler sampler_seed(uint k0, uint k1, uint j, uint g, int w, int 
 static inline float sampler_get(Sampler* s, int dim) {
     if (dim >= s->n_read) s->n_read = dim + 1;
     if (s->mode == SAMPLER_PT) return independent_u(s, dim, RNG_PT);
+    if (s->mode == SAMPLER_SOBOL) return sobol_u(s, dim);
     if (s->mode == SAMPLER_SEED) {
         float v = seed_u(s, dim);
         if (s->rows.u) {

@@ -10,6 +10,7 @@
  *   stream RNG_PT:    a = pixel,        b = sample index       (path tracer)
  *   stream RNG_SEED:  a = seed sample,  b = generation         (bootstrap, PMC seeds)
  *   stream RNG_CHAIN: a = chain slot,   b = chain iteration    (mutations, acceptance)
+ *   stream RNG_SOBOL: a = pixel,        b = 0, dim = pair      (scramble seeds of the Sobol sampler)
  * and key = (render seed, device salt). Each call gives four 32-bit lanes. */
 #ifndef MLT_RNG_H
 #define MLT_RNG_H
@@ -19,6 +20,7 @@ MLT_BEGIN
 #define RNG_PT 0x50540000u
 #define RNG_SEED 0x53454544u
 #define RNG_CHAIN 0x4348414eu
+#define RNG_SOBOL 0x534f424cu  /* a = pixel, b = 0, dim = the pair: scramble seeds (integrators/sampler.h) */
 /* Dimensions of a chain step outside the primary sample vector. */
 #define DIM_KIND 0xfffffff0u
 #define DIM_ACCEPT 0xfffffff1u

@@ -126,6 +126,13 @@ typedef struct MLT_ALIGN16 {
  * for a lens), then PATH_DIMS per bounce, in two groups of four that are read
  * together (light sample, then BSDF sample and roulette): one Philox call
  * (four lanes, rng.h) serves a group when the numbers are independent. */
+/* Where a path's numbers come from (integrators/sampler.h); pt and bdpt
+ * take SAMPLER_PT or SAMPLER_SOBOL as a kernel argument. */
+#define SAMPLER_PT 0
+#define SAMPLER_SEED 1
+#define SAMPLER_CHAIN 2
+#define SAMPLER_SOBOL 3
+
 #define CAMERA_DIMS 4
 #define PATH_DIMS 8
 #define DIM_LIGHT_PICK 0
