@@ -1,12 +1,13 @@
 // The pixel sampler of pt and bdpt (kernels/integrators/sampler.h,
 // SAMPLER_SOBOL), on the device through kernels/tests/sampler_test.cl:
-// every power-of-two run of a pixel's samples is stratified (each number
-// alone: one sample in each of the 2^m intervals; each pair the path reads
-// together, the film point and the light and BSDF numbers of a bounce: a
-// (0,m,2)-net, one sample in each elementary interval of area 2^-m), the
-// numbers are uniform over pixels, and different pairs, pixels and seeds are
-// independent (so estimates from other seeds, parts or ranks can be
-// averaged and their spread read as variance).
+// every power-of-two run of a pixel's samples is stratified in each pair the
+// path reads together (the film point, the light and BSDF numbers of the first
+// SOBOL_BOUNCES bounces: each number alone one sample in each of the 2^m
+// intervals, the pair a (0,m,2)-net, one sample in each elementary interval of
+// area 2^-m), the other numbers are the independent stream's, the numbers are
+// uniform over pixels, and different pairs, pixels and seeds are independent
+// (so estimates from other seeds, parts or ranks can be averaged and their
+// spread read as variance).
 #include <cmath>
 
 #include "common.h"
@@ -47,7 +48,8 @@ TEST(Sampler, SobolRunsOfAPixelAreStratified) {
         for (int m = 2; m <= 10; m += 2) {
             int len = 1 << m;
             for (int start = 0; start + len <= n; start += len) {
-                for (int d = 0; d < kDims; ++d) {  // each number: one sample per 1/len interval
+                for (int d = 0; d < kDims; ++d) {  // each number of a pair: one sample per 1/len interval
+                    if (!pair_start(d) && !(d > 0 && pair_start(d - 1))) continue;
                     std::vector<int> hit(len, 0);
                     for (int i = start; i < start + len; ++i) ++hit[std::min(len - 1, (int)(u[(size_t)i * kDims + d] * len))];
                     for (int h : hit) ASSERT_EQ(h, 1) << "pixel " << pixel << " dim " << d << " run " << start << "+" << len;
@@ -102,11 +104,14 @@ TEST(Sampler, SobolIsUniformAndIndependentAcrossPixelsAndSeeds) {
     }
 }
 
-// The independent mode is the Philox stream pt used before (unchanged numbers).
+// The independent mode is the Philox stream pt used before (unchanged numbers),
+// and the Sobol' mode's single numbers are that stream's too.
 TEST(Sampler, IndependentModeIsThePhiloxStream) {
-    auto u = numbers(9, 12, true, SAMPLER_PT, 8);
+    auto u = numbers(9, 12, true, SAMPLER_PT, 8), q = numbers(9, 12, true, SAMPLER_SOBOL, 8);
     for (int i = 0; i < 8; ++i)
         for (int d = 0; d < kDims; ++d) {
+            bool single = !pair_start(d) && !(d > 0 && pair_start(d - 1));
+            if (single) ASSERT_EQ(q[(size_t)i * kDims + d], u[(size_t)i * kDims + d]) << "sample " << i << " dim " << d;
             Rand4 r = rng4(9, 0, 12, (uint)i, (uint)(d >> 2), RNG_PT);
             uint lane = (d & 3) == 0 ? r.x : (d & 3) == 1 ? r.y : (d & 3) == 2 ? r.z : r.w;
             ASSERT_EQ(u[(size_t)i * kDims + d], uint_to_unit(lane)) << "sample " << i << " dim " << d;

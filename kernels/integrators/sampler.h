@@ -40,6 +40,8 @@ typedef struct {
     int n_read;                 /* 1 + the highest dimension read */
     uint block;                 /* independent modes: dims 4 block .. 4 block + 3 are in `lanes` */
     Rand4 lanes;
+    uint qmc_pair;              /* SAMPLER_SOBOL: the pair whose two numbers are in qmc_x, qmc_y */
+    uint qmc_x, qmc_y;
 } Sampler;
 
 /* Independent number of dimension d: lane d mod 4 of the Philox call for
@@ -54,15 +56,19 @@ static inline float independent_u(Sampler* s, int dim, uint stream) {
     return uint_to_unit(lane == 0 ? s->lanes.x : lane == 1 ? s->lanes.y : lane == 2 ? s->lanes.z : s->lanes.w);
 }
 
-/* Owen-scrambled Sobol' points for the path tracer (SAMPLER_SOBOL), padded
+/* Owen-scrambled Sobol' points for pt and bdpt (SAMPLER_SOBOL), padded
  * (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT 9(4)): the
- * film point and each bounce's light and BSDF pairs (numbers 1, 2 of every
- * four after the camera's) are the first two Sobol' dimensions, a (0,2)
- * sequence, under a nested uniform scramble of their own; the other numbers
- * are scrambled van der Corput points. Each pair also shuffles the sample
- * index by its own scramble, which keeps every aligned power-of-two run of
- * samples a stratified net and makes the pairs independent of each other.
- * Every number is uniform on [0,1), so the estimator stays unbiased. */
+ * film point and the first SOBOL_BOUNCES bounces' light and BSDF pairs
+ * (numbers 1, 2 of every four after the camera's) are the first two Sobol'
+ * dimensions, a (0,2) sequence, under a nested uniform scramble of their own,
+ * each pair's sample index shuffled by its own scramble too (which keeps
+ * every aligned power-of-two run of samples a stratified net and makes the
+ * pairs independent of each other). The single numbers (light pick, lobe,
+ * roulette) and deeper bounces, where stratification buys little, stay
+ * independent (the Philox stream of SAMPLER_PT). Every number is uniform on
+ * [0,1), so the estimator stays unbiased. */
+#define SOBOL_BOUNCES 3
+#define SOBOL_DIMS (CAMERA_DIMS + SOBOL_BOUNCES * PATH_DIMS)
 static inline uint qmc_reverse_bits(uint x) {
     x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
     x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
@@ -71,7 +77,9 @@ static inline uint qmc_reverse_bits(uint x) {
     return (x >> 16) | (x << 16);
 }
 /* Laine and Karras' permutation (as improved by Burley 2020): bit k of the
- * result depends on bits k and below of x only. */
+ * result depends on bits k and below of x only. A nested uniform (Owen)
+ * scramble of a binary fraction x is reverse(lk(reverse(x))): each digit
+ * flipped by a hash of the digits above it. */
 static inline uint qmc_lk_permute(uint x, uint seed) {
     x += seed;
     x ^= x * 0x6c50b47cu;
@@ -80,35 +88,43 @@ static inline uint qmc_lk_permute(uint x, uint seed) {
     x ^= x * 0x8d22f6e6u;
     return x;
 }
-/* Nested uniform (Owen) scramble of a 32-bit binary fraction: each digit
- * flipped by a hash of the digits above it. */
-static inline uint qmc_owen(uint x, uint seed) { return qmc_reverse_bits(qmc_lk_permute(qmc_reverse_bits(x), seed)); }
-/* Sobol's second dimension of index i (direction numbers v_1 = 2^31, v_{j+1} = v_j ^ (v_j >> 1)). */
-static inline uint qmc_sobol1(uint i) {
-    uint r = 0u;
-    for (uint v = 0x80000000u; i; i >>= 1, v ^= v >> 1)
-        if (i & 1u) r ^= v;
-    return r;
+/* Sobol's second dimension of index i, bit-reversed. Its direction numbers
+ * v_1 = 2^31, v_{j+1} = v_j ^ (v_j >> 1) read backwards are w_k = (1 + z)^k
+ * over GF(2) (bit p is z^p), so bit p of the result is the parity of the
+ * binomials C(k, p) over the index bits k, 1 iff p's bits are a subset of
+ * k's (Lucas): a superset sum, five shift-and-mask steps instead of a loop
+ * over the 32 bits a shuffled index has. */
+static inline uint qmc_sobol1_reversed(uint i) {
+    i ^= (i >> 1) & 0x55555555u;
+    i ^= (i >> 2) & 0x33333333u;
+    i ^= (i >> 4) & 0x0f0f0f0fu;
+    i ^= (i >> 8) & 0x00ff00ffu;
+    i ^= (i >> 16) & 0x0000ffffu;
+    return i;
+}
+/* The scrambled pair (x, y) of sample b under the pair's keys k (one Philox
+ * call of (key, pixel, pair): independent for every seed, device, pixel and
+ * pair). With i the shuffled index, x = van der Corput(i) = reverse(i), so
+ * its scramble reverse(lk(reverse(x))) is reverse(lk(i)); y's is
+ * reverse(lk(reverse(sobol1(i)))). */
+static inline void sobol_pair(Sampler* s, uint pair) {
+    Rand4 k = rng4(s->k0, s->k1, s->a, 0u, pair, RNG_SOBOL);
+    uint i = qmc_reverse_bits(qmc_lk_permute(qmc_reverse_bits(s->b), k.x));
+    s->qmc_x = qmc_reverse_bits(qmc_lk_permute(i, k.y));
+    s->qmc_y = qmc_reverse_bits(qmc_lk_permute(qmc_sobol1_reversed(i), k.z));
+    s->qmc_pair = pair;
 }
 static inline float sobol_u(Sampler* s, int dim) {
-    int pair, comp, two;
-    if (dim < CAMERA_DIMS) { pair = dim & ~1; comp = dim & 1; two = 1; }
+    int pair, comp;
+    if (dim < CAMERA_DIMS) { pair = dim & ~1; comp = dim & 1; }
     else {
         int r = dim & 3;  /* CAMERA_DIMS is a multiple of four */
-        two = r == 1 || r == 2;
-        pair = two ? dim - r + 1 : dim;
-        comp = two ? r - 1 : 0;
+        if (dim >= SOBOL_DIMS || r == 0 || r == 3) return independent_u(s, dim, RNG_PT);
+        pair = dim - r + 1;
+        comp = r - 1;
     }
-    if ((uint)pair != s->block) {  /* both numbers of a pair at once (the path reads them together) */
-        /* The pair's three scramble seeds from one Philox call of (key, pixel, pair): independent
-         * for every seed, device, pixel and pair. */
-        Rand4 key = rng4(s->k0, s->k1, s->a, 0u, (uint)pair, RNG_SOBOL);
-        uint i = qmc_owen(s->b, key.x);
-        s->lanes.x = qmc_owen(qmc_reverse_bits(i), key.y);
-        if (two) s->lanes.y = qmc_owen(qmc_sobol1(i), key.z);
-        s->block = (uint)pair;
-    }
-    return uint_to_unit(comp ? s->lanes.y : s->lanes.x);
+    if ((uint)pair != s->qmc_pair) sobol_pair(s, (uint)pair);  /* the path reads a pair's numbers together */
+    return uint_to_unit(comp ? s->qmc_y : s->qmc_x);
 }
 
 /* Seed/bootstrap sample j: film coordinates stratified over the pixels
@@ -131,6 +147,7 @@ static inline Sampler sampler_pt(uint k0, uint k1, uint pixel, uint sample) {
     s.rows.u = 0;
     s.n_read = 0;
     s.block = 0xffffffffu;
+    s.qmc_pair = 0xffffffffu;
     return s;
 }
 

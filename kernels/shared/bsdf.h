@@ -149,7 +149,12 @@ MLT_FN float fresnel_max(float m0, float c, float eta) {
 /* Lobe selection probabilities: diffuse, reflection, transmission, from fm =
  * fresnel_max at the outgoing cosine. Driven by the Fresnel weight at the
  * normal so a glass picks reflect with ~F; every lobe that exists keeps at
- * least 10%/n so none starves (sampling stays valid). */
+ * least 10%/n so none starves (sampling stays valid). A smooth surface with
+ * no diffuse lobe (glass, a mirror) picks by the Fresnel weight exactly, as
+ * the peers' dielectrics do: its lobes are deltas about the shading normal,
+ * so fm is their Fresnel and each lobe's probability is positive wherever
+ * its throughput is; the weights are then the lobes' colours alone (a clear
+ * glass refracts with weight 1/eta^2 instead of (1-F)/(0.9(1-F)+0.05)/eta^2). */
 MLT_FN float3 bsdf_lobe_probs_fm(const BsdfParams* p, float fm) {
     float m = p->metallic, t = p->transmission;
     float fd = p->specular * fm;
@@ -163,6 +168,7 @@ MLT_FN float3 bsdf_lobe_probs_fm(const BsdfParams* p, float fm) {
     int n = ed + es + et;
     float sum = wd + ws + wt;
     if (n == 0) return make_float3(0.0f, 0.0f, 0.0f);
+    if (p->delta && !ed && sum > 0.0f) return make_float3(0.0f, ws, wt) * (1.0f / sum);
     float3 pr = sum > 0.0f ? make_float3(wd, ws, wt) * (0.9f / sum) : make_float3(0.0f, 0.0f, 0.0f);
     float fl = n == 1 ? 0.1f : (n == 2 ? 0.05f : 0.1f / 3.0f);
     return pr + make_float3((float)ed, (float)es, (float)et) * fl;
