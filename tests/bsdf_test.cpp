@@ -7,6 +7,7 @@
 
 #include "common.h"
 #include "bsdf_double.h"
+#include "bsdf_params.h"
 #include "shared/bsdf.h"
 
 using namespace mlt;
@@ -45,8 +46,8 @@ std::vector<float4> device_samples(const BsdfParams& p, float3 wo, int n, unsign
     Device& dev = mlt_test::device();
     Program& prog = dev.program("tests/bsdf_test.cl", "-DHAS_TRANSMISSION");
     cl_kernel k = prog.kernel("bsdf_sample_test");
-    float prm[16] = {p.base.x, p.base.y, p.base.z, p.spec_color.x, p.spec_color.y, p.spec_color.z, p.metallic, p.alpha,
-                     p.specular, p.ior, p.transmission, (float)p.thin, (float)p.delta, 0, 0, 0};
+    float prm[16];
+    pack_bsdf_params(p, prm);
     Buffer pb = dev.alloc(sizeof prm, prm, "params", CL_MEM_READ_ONLY);
     Buffer ob = dev.alloc((size_t)n * 2 * sizeof(float4), nullptr, "samples");
     cl_float4 w = {{wo.x, wo.y, wo.z, 0}};

@@ -10,6 +10,7 @@
 #include <cmath>
 
 #include "common.h"
+#include "bsdf_params.h"
 #include "shared/bsdf.h"
 
 using namespace mlt;
@@ -42,8 +43,8 @@ std::vector<float4> roulette_samples(const BsdfParams& p, float cos_o, float bet
     Device& dev = mlt_test::device();
     Program& prog = dev.program("tests/rr_test.cl", "-DHAS_TRANSMISSION");
     cl_kernel k = prog.kernel("rr_sample_test");
-    float prm[16] = {p.base.x, p.base.y, p.base.z, p.spec_color.x, p.spec_color.y, p.spec_color.z, p.metallic, p.alpha,
-                     p.specular, p.ior, p.transmission, (float)p.thin, (float)p.delta, 0, 0, 0};
+    float prm[16];
+    pack_bsdf_params(p, prm);
     Buffer pb = dev.alloc(sizeof prm, prm, "params", CL_MEM_READ_ONLY);
     Buffer ob = dev.alloc((size_t)n * sizeof(float4), nullptr, "samples");
     float s = std::sqrt(std::max(0.0f, 1.0f - cos_o * cos_o));

@@ -4,16 +4,13 @@
  * wo, the walk's throughput and eta scale before the vertex; writes: out[i] =
  * {max3(beta) before the roulette, after it (0: cut), eta_scale, 1 if refracted}. */
 #include "integrators/path.h"
+#include "tests/bsdf_params.h"
 
 __kernel void rr_sample_test(const __global float* prm, float4 wo, float beta0, float eta0, __global float4* out,
                              uint seed, int n) {
     int i = get_global_id(0);
     if (i >= n) return;
-    BsdfParams p;
-    p.base = (float3)(prm[0], prm[1], prm[2]);
-    p.spec_color = (float3)(prm[3], prm[4], prm[5]);
-    p.metallic = prm[6]; p.alpha = prm[7]; p.specular = prm[8]; p.ior = prm[9];
-    p.transmission = prm[10]; p.thin = (int)prm[11]; p.delta = (int)prm[12];
+    BsdfParams p = bsdf_params_unpack(prm);
     Rand4 r = rng4(seed, 0u, (uint)i, 0u, 0u, RNG_PT);
     BsdfSample s = bsdf_sample(&p, wo.xyz, uint_to_unit(r.x), uint_to_unit(r.y), uint_to_unit(r.z));
     PtWalk w;
