@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "common.h"
 #include "gltf_writer.h"
 #include "gpu_scene.h"
@@ -116,6 +118,80 @@ TEST(Mlt, CausticPerturbationRetracesItsPath) {
     EXPECT_EQ(off, 0u);
     EXPECT_EQ(moved, 0u);
     EXPECT_EQ(other, 0u);
+}
+
+// The multi-chain perturbation's ratio (mlt.h mv_mchain) is F(y)/F(x) in its
+// coordinates with F recomputed from scratch for each path
+// (kernels/tests/mlt_test.cl mchain_scratch: everything after X evaluated on
+// the path itself, so the vertex after X sees that path's X: its BSDF toward
+// X, or the light's emission toward X). Within 1e-4 in log (float products
+// of a few factors, no sums). Scenes where that vertex's factor changes
+// with X: a spot light over a floor seen in a mirror (E D S D L: the spot's
+// falloff toward the floor point X) and the caustic scene with a rough metal
+// floor (GGX roughness 0.3: paths E D S S X M L with M on the floor).
+TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
+    Device& dev = mlt_test::device();
+    mlt_test::ensure_tmp_dir();
+    // the caustic with its floor rough metal
+    std::ifstream in(mlt_test::scene_path("caustic.gltf"));
+    nlohmann::json cj = nlohmann::json::parse(in);
+    cj["materials"].push_back({{"name", "rough_metal"},
+                               {"pbrMetallicRoughness",
+                                {{"baseColorFactor", {0.9, 0.9, 0.9, 1.0}}, {"metallicFactor", 1.0}, {"roughnessFactor", 0.3}}}});
+    cj["meshes"][0]["primitives"][0]["material"] = (int)cj["materials"].size() - 1;
+    ASSERT_EQ(cj["meshes"][0]["name"], "floor");
+    std::string caustic_path = mlt_test::tmp_path("mlt_mchain_rough_caustic.gltf");
+    std::ofstream(caustic_path) << cj.dump();
+    std::string spot_path = mlt_test::tmp_path("mlt_mchain_mirror_spot.gltf");
+    {
+        // a diffuse floor under a mirror ceiling, a spot between them pointing down (outer cone 1 rad, inner 0.5)
+        MiniGltf g;
+        int white = g.add_material("[0.7,0.7,0.7,1]", "0", "1");
+        int mirror = g.add_material("[0.9,0.9,0.9,1]", "1", "0");
+        g.add_quad({-2, 0, -2}, {-2, 0, 2}, {2, 0, 2}, {2, 0, -2}, {0, 1, 0}, white);
+        g.add_quad({-2, 2.2f, -2}, {2, 2.2f, -2}, {2, 2.2f, 2}, {-2, 2.2f, 2}, {0, -1, 0}, mirror);
+        g.set_camera({0, 1, 4}, 0.9f);
+        const float s = 0.7071068f;
+        g.set_punctual_light({0, 1.6f, -0.5f}, {-s, 0, 0, s}, 20, 1.0f);
+        std::ofstream(spot_path) << g.json();
+    }
+    for (const std::string& path : {spot_path, caustic_path}) {
+        auto ls = mlt_test::load(path, 64, 64);
+        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
+        GpuScene gs(dev, ls.scene, ls.bvh, si);
+        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
+        cl_kernel k = prog.kernel("mlt_mchain_ratio");
+        const size_t npix = 64 * 64, slot = 16 + 2;
+        Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
+        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt multi-chain ratios");
+        size_t moves = 0, off = 0, with_suffix = 0;
+        double worst = 0;
+        for (unsigned seed = 1; seed <= 8; ++seed) {
+            cl_uint i = gs.bind(k, 0);
+            set_arg(k, i++, slots);
+            set_arg(k, i++, out);
+            set_arg(k, i++, (cl_uint)seed);
+            dev.run(k, npix);
+            std::vector<float> r(npix * 4);
+            dev.read(out, r.data(), r.size() * sizeof(float));
+            for (size_t p = 0; p < npix; ++p) {
+                const float* o = &r[4 * p];
+                if (o[3] < 0) continue;
+                ++moves;
+                if (o[2] < o[3]) ++with_suffix;
+                ASSERT_TRUE(std::isfinite(o[0]) && o[0] > 0 && std::isfinite(o[1]) && o[1] >= 0)
+                    << path << " candidate " << p << ": " << o[0] << " " << o[1];
+                // a proposal the kernel accepts whose f is 0 (y's X outside the spot's cone): infinitely off
+                double e = o[1] > 0 ? std::fabs(std::log((double)o[0] / o[1])) : INFINITY;
+                worst = std::max(worst, e);
+                if (e > 1e-4) ++off;
+            }
+        }
+        std::printf("%s: %zu multi-chain proposals (%zu with vertices after X), %zu off (worst |ln(a / a')| %.2e)\n",
+                    path.c_str(), moves, with_suffix, off, worst);
+        EXPECT_GT(with_suffix, 100u) << path;
+        EXPECT_EQ(off, 0u) << path;
+    }
 }
 
 // The door (light through a gap) at 64x64: chains move under both kinds

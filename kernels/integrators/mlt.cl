@@ -101,7 +101,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             size = lens_pick(lens_cdf, q2.z);
             asize = lens_pick(angle_cdf, q2.w);
             float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
-            a = mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays);
+            a = fmin(1.0f, mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays));
         } else {
             int dl, dm;
             a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);

@@ -788,9 +788,11 @@ static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, i
 
 /* f of an E S^m1 D S^m2 X path in the multi-chain perturbation's
  * coordinates (film point, the direction w leaving D, the vertices after X):
- * the delta throughputs, f_s(D) |ns.w|, and X's emission or s_X e(X, next)
- * times suf (the colour of everything after X, common to x and y). */
-static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1, int m2, float3 suf) {
+ * the delta throughputs, f_s(D) |ns.w|, and X's emission or s_X e(X, Y) times
+ * Y's factor toward this path's X (Y the vertex after X: its BSDF, or the
+ * light's emission, spot falloff and sidedness included) times rest (the
+ * colour from Y's edge on: mv_mchain_rest, common to x and y). */
+static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1, int m2, float3 rest) {
     float3 c = (float3)(1.0f);
     int n = m1 + m2 + 2;
     for (int i = 1; i <= n; ++i) {
@@ -805,29 +807,46 @@ static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1,
             c *= bd_eval(&v, wc, wl, &pf, &pr) * fabs(dot(v.ns, wl));
         } else {
             mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
-            c *= i == n ? fs * mv_edge(&v, &nx) * suf : phi;
+            c *= i == n ? fs * mv_edge(&v, &nx) : phi;
         }
         if (!bd_nonzero(c)) return c;
     }
-    return c;
+    /* Y = vertex n + 1, seen from X (mv_mchain_m: Y is not delta) */
+    BdVertex y = pv_get(pv, n + 1);
+    float3 wx = normalize(pv_pos(s, pv, n) - y.p);
+    if (n + 1 == pv->K) return c * mv_le(s, &y, wx) * rest;
+    float3 fs, fc, fl, phi;
+    mv_factors(&y, wx, normalize(pv_pos(s, pv, n + 2) - y.p), &fs, &fc, &fl, &phi);
+    return c * phi * rest;
+}
+
+/* The colour of f past the vertex Y after X (n = X's index): Y's edge to its
+ * successor and everything from there, which a multi-chain move leaves as
+ * it is (renormalised: its scale, common to x and y, is dropped). */
+static inline float3 mv_mchain_rest(const Scene* s, const PathView* pv, int n) {
+    float ls = 0.0f;
+    if (n + 1 >= pv->K) return (float3)(1.0f);
+    BdVertex y = pv_get(pv, n + 1), w = pv_get(pv, n + 2);
+    return mv_renorm(mv_edge(&y, &w) * mv_span(s, pv, n + 2, pv->K, &ls), &ls);
 }
 
 /* The multi-chain perturbation of x (code m1 + 16 m2): a lens perturbation
  * by film offset off through the m1 delta vertices to D, the direction
  * leaving D turned by a 1/theta angle (caustic_dir, symmetric) and traced
  * through the m2 delta vertices with the same lobes to X, X reconnected to
- * the vertex after it (or X the light end). The move is symmetric in the
- * coordinates of mv_mchain_value: a = min(1, F(y)/F(x)) in them. */
+ * the vertex Y after it (or X the light end); Y's own factor is evaluated
+ * toward each path's X (it changes with X: a glossy Y's BSDF, a spot's
+ * falloff). The move is symmetric in the
+ * coordinates of mv_mchain_value: its ratio is F(y)/F(x) in them (returned
+ * unclamped, 0 if y is not built; the acceptance is min(1, .)). */
 static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, int K, int code, float2 ux, float2 off,
                               float t2, float u1, float u2, BdVertex* z, PathView* y, float2* uy, float3* col_y,
                               uint* rays) {
     Camera c = s->info->camera;
     int m1 = code & 15, m2 = code >> 4, n = m1 + m2 + 2;
     PathView xs = mv_self(xv, K);
-    /* the colour past X (common) */
-    float ls = 0.0f;
-    float3 suf = n < K ? mv_span(s, &xs, n + 1, K, &ls) : (float3)(1.0f);
-    float Fx = luminance(mv_mchain_value(s, &xs, m1, m2, suf));
+    float3 rest = mv_mchain_rest(s, &xs, n);  /* common to x and y */
+    float Fx = luminance(mv_mchain_value(s, &xs, m1, m2, rest));
     if (!(Fx > 0.0f) || !isfinite(Fx)) return 0.0f;
     float2 v = ux + off;
     *uy = v;
@@ -864,9 +883,9 @@ static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, in
         if (!bd_visible(s, z[n - 1].p, z[n - 1].ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays))
             return 0.0f;
     }
-    *col_y = mv_mchain_value(s, y, m1, m2, suf);
-    float Fy = luminance(*col_y);
-    return (Fy > 0.0f && isfinite(Fy)) ? fmin(1.0f, Fy / Fx) : 0.0f;
+    *col_y = mv_mchain_value(s, y, m1, m2, rest);
+    float Fy = luminance(*col_y), a = Fy / Fx;
+    return (Fy > 0.0f && isfinite(a)) ? a : 0.0f;
 }
 
 /* Writes y (viewed over x's vertices) into x's slot. */

@@ -95,3 +95,73 @@ __kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __glob
     o[6] = (float)m;
     o[7] = (mw > 0.0f && mf > 0.0f) ? max3(fabs(cw - cf)) : 1.0f;
 }
+
+/* f of an E S^m1 D S^m2 X ... path in the multi-chain perturbation's
+ * coordinates recomputed from scratch for the path pv alone: the factors of
+ * y1 .. X (as mv_mchain_value takes them) and everything after X by mv_span
+ * on pv itself (so the vertex after X sees pv's X), its scale in *ls. */
+static float3 mchain_scratch(const Scene* s, const PathView* pv, int m1, int m2, float* ls) {
+    float3 c = (float3)(1.0f);
+    int n = m1 + m2 + 2;
+    *ls = 0.0f;
+    for (int i = 1; i <= n; ++i) {
+        BdVertex v = pv_get(pv, i);
+        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
+        if (i == pv->K) return c * mv_le(s, &v, wc);
+        BdVertex nx = pv_get(pv, i + 1);
+        float3 wl = normalize(nx.p - v.p), fs, fc, fl, phi;
+        if (i == m1 + 1) {
+            float pf, pr;
+            c *= bd_eval(&v, wc, wl, &pf, &pr) * fabs(dot(v.ns, wl));
+        } else {
+            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
+            c *= i == n ? fs * mv_edge(&v, &nx) : phi;
+        }
+    }
+    return c * mv_span(s, pv, n + 1, pv->K, ls);
+}
+
+/* mlt_mchain_ratio: for each candidate whose seed path the multi-chain
+ * perturbation moves, up to 16 proposals (random film offset, angle and
+ * sizes); for the first that builds y: out[4 id ..]: the kernel's ratio
+ * F(y)/F(x) (mv_mchain), the same from scratch (mchain_scratch on x and on y),
+ * n (X's index), K (-1: no such path or no proposal built). */
+__kernel void mlt_mchain_ratio(SCENE_PARAMS, __global LightVertex* slots, __global float* out, uint seed) {
+    int id = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int npix = info->camera.width * info->camera.height;
+    if (id >= npix) return;
+    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global float* o = out + 4 * id;
+    o[0] = o[1] = o[2] = 0.0f;
+    o[3] = -1.0f;
+    BdVertex z[MV_MAX_VERTS];
+    uint rays = 0;
+    float2 ux;
+    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    if (K == 0) return;
+    PathView xs = mv_self(xv, K);
+    int code;
+    if (mv_pert_kind(&xs, &code) != 3) return;
+    int m1 = code & 15, m2 = code >> 4;
+    for (uint t = 0; t < 16; ++t) {
+        MvRng r = {seed, 1u, (uint)id, 1u + t, 0u, 0x6d6c7463u};
+        float4 q = mv_rand(&r), q2 = mv_rand(&r);
+        int size = min((int)(q2.z * (float)LENS_SIZES), LENS_SIZES - 1);
+        int asize = min((int)(q2.w * (float)LENS_SIZES), LENS_SIZES - 1);
+        float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z), uy;
+        PathView y;
+        float3 cy;
+        float a = mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays);
+        if (!(a > 0.0f)) continue;
+        float lx, ly;
+        float Fx = luminance(mchain_scratch(&s, &xs, m1, m2, &lx));
+        float Fy = luminance(mchain_scratch(&s, &y, m1, m2, &ly));
+        o[0] = a;
+        o[1] = Fy / Fx * exp(ly - lx);
+        o[2] = (float)(m1 + m2 + 2);
+        o[3] = (float)K;
+        return;
+    }
+}
