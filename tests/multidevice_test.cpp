@@ -136,16 +136,10 @@ TEST_P(Balance, SharesFollowThroughput) {
     std::printf("%s: device 1 share %.3f at full speed, %.3f at 1/4; busy %.2f / %.2f, idle at end %.2f / %.2f s\n",
                 GetParam(), fast[1].share, slow[1].share, slow[0].busy, slow[1].busy, slow[0].idle, slow[1].idle);
     EXPECT_LT(slow[1].share, 0.75 * fast[1].share);
-    // mmlt's fast device waits at the end of the 3 s render for the slow one
-    // (idle 1.7 s, busy 0.63 with a warm program cache on a38f5a3 as on this
-    // build; 3.1 s, 0.49 under the whole suite at -j2; 0.86 s, 0.77 cold): its
-    // share and image are checked, its idle time is printed until that wait is
-    // found and removed.
-    if (std::string(GetParam()) != "mmlt")
-        for (int d = 0; d < 2; ++d) {
-            EXPECT_GE(slow[d].busy, 0.7) << "device " << d;
-            EXPECT_LE(slow[d].idle, 1.2) << "device " << d;
-        }
+    for (int d = 0; d < 2; ++d) {
+        EXPECT_GE(slow[d].busy, 0.7) << "device " << d;
+        EXPECT_LE(slow[d].idle, 1.2) << "device " << d;
+    }
     EXPECT_NEAR(mean_slow, 2.0, 0.06);
     EXPECT_NEAR(mean_fast, 2.0, 0.06);
 }

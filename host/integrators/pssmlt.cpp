@@ -171,6 +171,11 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 if (!sh.budget) want = std::max(want, (long long)(0.05 * path_rate * st.time_limit));
             }
             if (sh.budget) want = std::min<long long>(want, (long long)(sh.budget / (2 * ndev)));
+            // A timed render: the bootstrap takes at most a quarter of the time left at this device's
+            // path rate (mmlt's 2000 per depth took a device 4x slower than its peer 4 s past a 3 s
+            // --time, its peer idle meanwhile).
+            else want = std::min(want, std::max((long long)f.size(),
+                                                (long long)(0.25 * path_rate * std::max(0.0, st.time_limit - sh.elapsed()))));
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
             if (extra > 0) add_bootstrap(extra);
         }
