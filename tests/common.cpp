@@ -57,19 +57,36 @@ std::string furnace_scene(double albedo, double emission, double scale, double o
     mlt_test::ensure_tmp_dir();
     char name[64];
     std::snprintf(name, sizeof name, "furnace_%g_%g_%g_%g.gltf", albedo, emission, scale, offset);
-    std::string out = mlt_test::tmp_path(name);
+    std::string out = mlt_test::tmp_path(name), tmp = unique_tmp(out);
+    // Tests in other processes may ask for the same furnace at once: each writes its own file and
+    // renames it over the shared name (atomic), so none reads a half-written one.
     std::string cmd = "python3 " + std::string(MLT_SOURCE_DIR) + "/tools/make_scenes.py --furnace-albedo " +
                       std::to_string(albedo) + " --furnace-emission " + std::to_string(emission) + " --furnace-scale " +
-                      std::to_string(scale) + " --furnace-offset " + std::to_string(offset) + " --out " + out +
+                      std::to_string(scale) + " --furnace-offset " + std::to_string(offset) + " --out " + tmp +
                       " > /dev/null";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    std::filesystem::rename(tmp, out);
     return out;
 }
 
+std::string unique_tmp(const std::string& path) {
+    static int calls = 0;
+    size_t slash = path.rfind('/'), dot = path.rfind('.');
+    std::string tag = ".tmp" + std::to_string(::getpid()) + "_" + std::to_string(calls++);
+    if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) return path + tag;
+    return path.substr(0, dot) + tag + path.substr(dot);
+}
+
+void write_image_shared(const std::string& path, int w, int h, const std::vector<float>& rgb) {
+    std::string tmp = unique_tmp(path);
+    mlt::write_image(tmp, w, h, rgb);
+    std::filesystem::rename(tmp, path);
+}
+
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd, const mlt::RenderSettings& base, double precision) {
+                   double max_rel_sd, const mlt::RenderSettings& base, double precision, int res) {
     SCOPED_TRACE(integrator + " " + path);
-    auto ls = load(path, 24, 24, base.env);
+    auto ls = load(path, res, res, base.env);
     mlt::RenderSettings st = base;
     st.integrator = integrator;
     st.spp = spp;

@@ -52,14 +52,21 @@ int error_lines(const std::string& out);
 // pixels: about value / sqrt(chains started). Returns 5 of those (0 if not pmc).
 double pmc_mean_tolerance(const mlt::RenderStats& rs, double value);
 
+// `path` with a tag unique to this process and call before its extension.
+std::string unique_tmp(const std::string& path);
+// write_image to a file that other test processes may write at the same time
+// (the same content): written under unique_tmp(path), then renamed over path.
+void write_image_shared(const std::string& path, int w, int h, const std::vector<float>& rgb);
+
 // A furnace variant from tools/make_scenes.py (cube of half-size `scale` centred at `offset`).
 std::string furnace_scene(double albedo, double emission, double scale = 1.0, double offset = 0.0);
-// Renders a furnace at 24x24 and checks the image mean against `expected` (5
+// Renders a furnace at res x res (24) and checks the image mean against `expected` (5
 // standard errors) and every pixel against 6 pixel standard deviations.
 // max_rel_sd bounds the pixel spread (default: 0.1 of the answer for pt, 0.3 for chains);
 // other settings come from base.
 // precision: an allowance added to the mean's tolerance (a scene far from the origin).
 void check_furnace(const std::string& path, double expected, int spp, int max_depth, const std::string& integrator,
-                   double max_rel_sd = 0, const mlt::RenderSettings& base = mlt::RenderSettings(), double precision = 0);
+                   double max_rel_sd = 0, const mlt::RenderSettings& base = mlt::RenderSettings(), double precision = 0,
+                   int res = 24);
 
 }  // namespace mlt_test

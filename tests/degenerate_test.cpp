@@ -3,7 +3,10 @@
 // positions, normals, UVs and material factors, zero-length normals, 1x1 and
 // 16k x 16k textures. The loader keeps what it can (warnings name the rest) and
 // every integrator renders a finite image.
+#include <OpenImageIO/imageio.h>
+
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -62,14 +65,33 @@ TEST(Degenerate, GeometryAndFactorsRenderFinite) {
     }
 }
 
+// A size x size PNG of one 8-bit grey level, written a row at a time (a
+// 16384^2 image as floats is 3.2 GB) at the fastest deflate level, once: a
+// file already there with these dimensions is kept.
+void constant_png(const std::string& path, int size, unsigned char level) {
+    if (auto in = OIIO::ImageInput::open(path)) {
+        const OIIO::ImageSpec& sp = in->spec();
+        bool same = sp.width == size && sp.height == size && sp.nchannels == 3;
+        in->close();
+        if (same) return;
+    }
+    std::string tmp = mlt_test::unique_tmp(path);
+    auto out = OIIO::ImageOutput::create(tmp);
+    ASSERT_TRUE(out) << tmp;
+    OIIO::ImageSpec spec(size, size, 3, OIIO::TypeDesc::UINT8);
+    spec.attribute("png:compressionLevel", 1);
+    ASSERT_TRUE(out->open(tmp, spec));
+    std::vector<unsigned char> row((size_t)size * 3, level);
+    for (int y = 0; y < size; ++y) ASSERT_TRUE(out->write_scanline(y, 0, OIIO::TypeDesc::UINT8, row.data()));
+    out->close();
+    std::filesystem::rename(tmp, path);
+}
+
 TEST(Degenerate, TinyAndHugeTextures) {
     mlt_test::ensure_tmp_dir();
     for (int size : {1, 16384}) {
         std::string png = mlt_test::tmp_path("tex_" + std::to_string(size) + ".png");
-        {
-            std::vector<float> px((size_t)size * size * 3, 0.5f);
-            write_image(png, size, size, px);
-        }
+        constant_png(png, size, 188);  // sRGB 188: linear 0.503
         MiniGltf g;
         int mat = g.add_material("[1,1,1,1]", "0", "1", "[1,1,1]", 1, png.substr(png.rfind('/') + 1));
         g.add_quad({-1, -1, -2}, {1, -1, -2}, {1, 1, -2}, {-1, 1, -2}, {0, 0, 1}, mat);
@@ -83,8 +105,8 @@ TEST(Degenerate, TinyAndHugeTextures) {
         st.spp = 2;
         auto img = mlt_test::render_image(ls, st);
         ASSERT_TRUE(mlt_test::all_finite(img));
-        // The camera sees only the emissive quad: emission 1 x the texel, linear 0.5
-        // written as sRGB 8-bit (188) and decoded back (0.503).
+        // The camera sees only the emissive quad: emission 1 x the texel, sRGB
+        // 8-bit 188 decoded (0.503).
         EXPECT_NEAR(img[3 * (4 * 8 + 4)], 0.503f, 0.01f) << size;
         // The chains on the same texture: finite, and their image mean (b for
         // PSSMLT, the seeds' for PMC) equal to the texel's value within 2%, plus

@@ -250,7 +250,7 @@ TEST_P(EnvAnalytic, UniformSkySpheres) {
 
 TEST_P(EnvAnalytic, MapWithABrightPatch) {
     const std::string integ = GetParam();
-    std::string map = mlt_test::tmp_path("env_patch.exr");
+    std::string map = mlt_test::tmp_path("env_patch_" + integ + ".exr");  // one per test: they run at once
     write_image(map, MAP_W, MAP_H, patch_map());
     RenderSettings st = env_base(integ);
     st.env.file = map;

@@ -115,12 +115,13 @@ size_t shared_windows(uint streams, uint len, uint W, Fill fill, At at, size_t* 
     return shared;
 }
 
-// 10^4 chains' first 10^5 numbers (10^9 in all) share no window of 8
-// consecutive numbers, at any offsets. The detector itself must find the
+// 10^4 chains' first 2.5 10^4 numbers (2.5 10^8 in all; a chain of 256
+// mutations draws at most a few thousand in a generation) share no window of
+// 8 consecutive numbers, at any offsets. The detector itself must find the
 // overlaps of the generator this replaced: 32-bit xorshift streams (one cycle
 // of 2^32 - 1 that every stream walks at its own offset) overlap by chance.
 TEST(Rng, ChainStreamsShareNoEightNumberWindow) {
-    const uint chains = 10000, len = 100000, W = 8;
+    const uint chains = 10000, len = 25000, W = 8;
     size_t coincidences = 0;
     size_t shared = shared_windows(chains, len, W, [](uint c, uint* x) {
         for (uint k = 0; k < len; k += 4) {  // one Philox call per four lanes
@@ -132,20 +133,20 @@ TEST(Rng, ChainStreamsShareNoEightNumberWindow) {
                 chains, len, coincidences, shared, W);
     EXPECT_EQ(shared, 0u);
 
-    // Control: 1000 xorshift32 streams of 10^5 from seeds hashed per chain;
-    // two streams overlap with probability about 2 10^5 / 2^32, so about 23
+    // Control: 1000 xorshift32 streams of 2.5 10^4 from seeds hashed per chain;
+    // two streams overlap with probability about 5 10^4 / 2^32, so about 6
     // of the 5 10^5 pairs do, each sharing many windows.
-    const uint cn = 1000;
-    std::vector<uint> xs((size_t)cn * len);
+    const uint cn = 1000, clen = len;
+    std::vector<uint> xs((size_t)cn * clen);
     for (uint c = 0; c < cn; ++c) {
         uint s = rng4(c, 0, 0, 0, 0, 0).x | 1u;
-        for (uint k = 0; k < len; ++k) {
+        for (uint k = 0; k < clen; ++k) {
             s ^= s << 13; s ^= s >> 17; s ^= s << 5;
-            xs[(size_t)c * len + k] = s;
+            xs[(size_t)c * clen + k] = s;
         }
     }
-    size_t control = shared_windows(cn, len, W, [&](uint c, uint* x) { std::copy_n(&xs[(size_t)c * len], len, x); },
-                                    [&](uint c, int k) { return xs[(size_t)c * len + k]; }, &coincidences);
+    size_t control = shared_windows(cn, clen, W, [&](uint c, uint* x) { std::copy_n(&xs[(size_t)c * clen], clen, x); },
+                                    [&](uint c, int k) { return xs[(size_t)c * clen + k]; }, &coincidences);
     std::printf("control, xorshift32 streams: %zu shared windows of %u\n", control, W);
     EXPECT_GT(control, 0u) << "the detector finds overlapping streams";
 }

@@ -61,8 +61,12 @@ TEST(Stress, LongPathsFurnace) {
     // makes ~180000 connections (the cost is the product of the lengths), and
     // an MMLT chain walks its depth in full at every mutation; the furnaces at
     // depth 64 and 256 (FurnaceScale, furnace_test.cpp) cover them.
-    for (const char* integ : {"pt", "pssmlt", "pmc"})
-        mlt_test::check_furnace(path, expected, 64, 1000, integ, std::string(integ) == "pt" ? 0.1 : 0.5, small_generations);
+    // The chains at 12 x 12 (a quarter of the pixels: ~1100 bounces per path make them 30-45 s each
+    // at 24 x 24 on two cores), the path tracer at 24 x 24.
+    for (const char* integ : {"pt", "pssmlt", "pmc"}) {
+        bool pt = std::string(integ) == "pt";
+        mlt_test::check_furnace(path, expected, 64, 1000, integ, pt ? 0.1 : 0.5, small_generations, 0, pt ? 24 : 12);
+    }
 }
 
 

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -19,7 +20,7 @@ namespace {
 // The 4x1 texture "red_green.png": two red texels, then two green (sRGB 255 -> linear 1).
 void write_red_green_png() {
     mlt_test::ensure_tmp_dir();
-    write_image(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
+    mlt_test::write_image_shared(mlt_test::tmp_path("red_green.png"), 4, 1, {1, 0, 0, 1, 0, 0, 0, 1, 0, 0, 1, 0});
 }
 
 // A quad at z = -2 facing a camera at the origin (u = 0 at x = -1), written to `name`.
@@ -68,13 +69,17 @@ TEST(Texture, EmissiveTextureIsSampledOnTheDevice) {
 namespace {
 
 // An RGBA PNG (write_image has RGB only).
+// Written under a name of this process's, then renamed over `path` (tests in
+// other processes write the same file at once).
 void write_rgba_png(const std::string& path, int w, int h, const std::vector<uint8_t>& rgba) {
-    auto out = OIIO::ImageOutput::create(path);
-    ASSERT_TRUE(out) << path;
+    std::string tmp = mlt_test::unique_tmp(path);
+    auto out = OIIO::ImageOutput::create(tmp);
+    ASSERT_TRUE(out) << tmp;
     OIIO::ImageSpec spec(w, h, 4, OIIO::TypeDesc::UINT8);
-    ASSERT_TRUE(out->open(path, spec));
+    ASSERT_TRUE(out->open(tmp, spec));
     ASSERT_TRUE(out->write_image(OIIO::TypeDesc::UINT8, rgba.data()));
     out->close();
+    std::filesystem::rename(tmp, path);
 }
 
 // A black, non-reflecting material with the 2 x 1 texture "hole_left.png"

@@ -1,5 +1,8 @@
 #include "device.h"
 
+#include <unistd.h>
+
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -192,7 +195,11 @@ Program& Device::program(const std::string& main_file, const std::string& define
                 std::vector<unsigned char> bin(bn);
                 unsigned char* bp = bin.data();
                 if (clGetProgramInfo(prog, CL_PROGRAM_BINARIES, sizeof bp, &bp, nullptr) == CL_SUCCESS) {
-                    std::string tmp = cache_file + ".tmp" + std::to_string((long)std::rand());
+                    // a name no other process or thread uses: processes sharing the
+                    // cache build the same program at once (std::rand() unseeded gave them all one name)
+                    static std::atomic<unsigned> writes{0};
+                    std::string tmp = cache_file + ".tmp" + std::to_string((long)::getpid()) + "_" +
+                                      std::to_string(writes++);
                     {
                         std::ofstream f(tmp, std::ios::binary);
                         f.write((const char*)bin.data(), (std::streamsize)bn);
