@@ -38,12 +38,15 @@
 //   a multiple of one observed run: the sum of t_b^2 (a bias spread over a
 //   region) and the largest |t_b| (one wrong block); both p > 1e-4.
 #include <algorithm>
+#include <cctype>
 #include <cstdio>
 #include <random>
 
+#include "block_stats.h"
 #include "common.h"
 
 using namespace mlt;
+using namespace mlt_test;
 
 namespace {
 
@@ -113,63 +116,64 @@ Runs render_runs(const mlt_test::LoadedScene& ls, RenderSettings st, int w, int 
     return r;
 }
 
-struct Verdict {
-    double sum_t2 = 0, max_t = 0, p_sum = 1, p_max = 1;
-};
-
 // Shape statistics of x against the reference's shape (ref / ref_mean, with
-// variance ref_var / ref_mean^2); floor: the least variance of x's mean per block.
-Verdict judge_shape(const Runs& x, const std::vector<double>& ref, double ref_mean, const std::vector<double>& ref_var,
-                    bool floor) {
-    Verdict v;
+// variance ref_var / ref_mean^2); floor: the least variance of x's mean per
+// block. bias: x's top-left quadrant of blocks taken as scaled by 1 + bias
+// (the power check), which moves its shape by the same factor over the
+// image mean's change.
+BlockVerdict judge_shape(const Runs& x, const std::vector<double>& ref, double ref_mean, const std::vector<double>& ref_var,
+                         bool floor, double bias = 0) {
     std::vector<double> t;
+    int cw = 48 / BLOCK;
+    auto in_quadrant = [&](size_t c) { return (int)c % cw < cw / 2 && (int)c / cw < cw / 2; };
+    double scale_mean = 1;  // the image mean's factor: the shapes average 1 over the blocks
+    for (size_t c = 0; c < ref.size(); ++c)
+        if (in_quadrant(c)) scale_mean += bias * x.mean[c] / ref.size();
     for (size_t c = 0; c < ref.size(); ++c) {
-        double own = x.var[c] / K;
+        bool q = in_quadrant(c);
+        double f = (q ? 1 + bias : 1.0) / scale_mean;
+        double own = x.var[c] * f * f / K;
         if (floor) own = std::max(own, ref_var[c] * REF_SPP / (K * x.uniform_spp) / (x.image_mean * x.image_mean));
         double se2 = own + ref_var[c] / (ref_mean * ref_mean);
-        double d = x.mean[c] - ref[c] / ref_mean;
+        double d = x.mean[c] * f - ref[c] / ref_mean;
         if (!(se2 > 0)) {  // black in every run and in the reference
             EXPECT_NEAR(d, 0.0, 1e-9) << "a noiseless block differs, block " << c;
             continue;
         }
         t.push_back(d / std::sqrt(se2));
-        if (getenv("MLT_TEST_VERBOSE") && std::fabs(t.back()) > 3)
+        if (getenv("MLT_TEST_VERBOSE") && bias == 0 && std::fabs(t.back()) > 3)
             std::printf("  block %zu: %.5g, reference %.5g, t %.1f (se %.3g, runs' sd %.3g)\n", c, x.mean[c],
                         ref[c] / ref_mean, t.back(), std::sqrt(se2), std::sqrt(x.var[c]));
     }
-    for (double z : t) { v.sum_t2 += z * z; v.max_t = std::max(v.max_t, std::fabs(z)); }
-    std::mt19937 rng(12345);
-    std::student_t_distribution<double> T(K - 1);
-    const int sims = 200000;
-    int ge_sum = 0, ge_max = 0;
-    for (int s = 0; s < sims; ++s) {
-        double s2 = 0, mx = 0;
-        for (size_t c = 0; c < t.size(); ++c) {
-            double z = T(rng);
-            s2 += z * z;
-            mx = std::max(mx, std::fabs(z));
-        }
-        ge_sum += s2 >= v.sum_t2;
-        ge_max += mx >= v.max_t;
-    }
-    v.p_sum = (ge_sum + 1.0) / (sims + 1.0);
-    v.p_max = (ge_max + 1.0) / (sims + 1.0);
-    return v;
+    return judge_t(t, K - 1);
 }
 
-struct SceneCase {
-    const char* name;
-    int spp;  // per run, every integrator
+struct ConvergeCase {
+    const char* scene;
+    const char* integrator;  // "mlt:S": mlt at perturbation share S; "pmc+P": pmc with P's path chains
 };
-void PrintTo(const SceneCase& c, std::ostream* os) { *os << c.name; }
+void PrintTo(const ConvergeCase& c, std::ostream* os) { *os << c.scene << " " << c.integrator; }
 
-class Converges : public ::testing::TestWithParam<SceneCase> {};
+class Converges : public ::testing::TestWithParam<ConvergeCase> {};
 
+// One test per scene and integrator (ctest -j balances them). mlt also with
+// each kind of move alone: "mlt:0" the bidirectional mutation alone (perturb
+// share 0), "mlt:1" the perturbations alone (share 1: paths none moves stay;
+// the seeds supply ergodicity, as in erpt). "pmc+erpt", "pmc+mlt": pmc with
+// erpt's or mlt's path chains among its generations (--pmc-paths, the
+// probability of a path generation adapted). Power: the same runs with their
+// top-left quadrant of blocks scaled by 1 + e are judged again and the
+// smallest e of 2%, 5%, 10% that fails is printed. Not asserted: measured,
+// this test is weak (cornell bdpt rejects 2%, cornell pssmlt 10%; caustic pt
+// and mlt, door pmc and erpt reject none up to 10%: the reference's own
+// noise and the variance floor above dominate their blocks' standard
+// errors). The power of the suite's block tests is in closed_form_test.cpp
+// (1-3% for every integrator).
 TEST_P(Converges, BlockByBlockToTheReference) {
-    const SceneCase& c = GetParam();
-    auto ls = mlt_test::load(mlt_test::scene_path(std::string(c.name) + ".gltf"), 48, 48);
+    const ConvergeCase& c = GetParam();
+    auto ls = mlt_test::load(mlt_test::scene_path(std::string(c.scene) + ".gltf"), 48, 48);
     int w = 0, h = 0;
-    std::string base = std::string(MLT_SOURCE_DIR) + "/tests/data/ref_" + c.name + "_48";
+    std::string base = std::string(MLT_SOURCE_DIR) + "/tests/data/ref_" + c.scene + "_48";
     auto ref_img = read_image(base + ".exr", &w, &h);
     ASSERT_EQ(w, 48);
     ASSERT_EQ(h, 48);
@@ -177,44 +181,55 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     ASSERT_EQ(w, 48);
     RenderSettings st;
     st.max_depth = 8;  // the references' depth
-    st.spp = c.spp;
+    st.spp = 256;
     std::vector<double> ref_blocks = cells_of(ref_img, w, h, BLOCK), var_blocks = ref_variance(ref_var_img, w, h, BLOCK);
     double ref_mean = mlt_test::mean_luminance(ref_img), ref_mean_var = 0;
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);
-    // mlt also with each kind of move alone: "mlt:0" the bidirectional mutation alone (perturb share 0),
-    // "mlt:1" the perturbations alone (share 1: paths none moves stay; the seeds supply ergodicity, as in erpt).
-    // "pmc+erpt", "pmc+mlt": pmc with erpt's or mlt's path chains among its generations (--pmc-paths, the
-    // probability of a path generation adapted).
-    for (const char* name :
-         {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "pmc+erpt", "pmc+mlt", "erpt", "mlt", "mlt:0", "mlt:1"}) {
-        std::string integ = name;
-        st.perturb_share = 0.5;
-        st.pmc_paths = "none";
-        if (integ.rfind("mlt:", 0) == 0) {
-            st.perturb_share = std::atof(integ.c_str() + 4);
-            integ = "mlt";
-        }
-        if (integ.rfind("pmc+", 0) == 0) {
-            st.pmc_paths = integ.substr(4);
-            integ = "pmc";
-        }
-        st.integrator = integ;
-        Runs x = render_runs(ls, st, w, h);
-        double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));
-        double t_mean = (x.image_mean - ref_mean) / std::sqrt(own + ref_mean_var);
-        Verdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, integ != "pssmlt" && integ != "mmlt");
-        std::printf("[%s %s] mean %+.2f%% of the reference (t %.2f, %.0f uniform spp per run); %zu blocks: sum t^2 "
-                    "%.1f (p %.3g), max |t| %.2f (p %.3g)\n",
-                    c.name, name, 100 * (x.image_mean / ref_mean - 1), t_mean, x.uniform_spp, ref_blocks.size(), v.sum_t2,
-                    v.p_sum, v.max_t, v.p_max);
-        EXPECT_LT(std::fabs(t_mean), 5.0) << name << ": the image mean";
-        EXPECT_GT(v.p_sum, 1e-4) << name << ": a bias over a region of blocks";
-        EXPECT_GT(v.p_max, 1e-4) << name << ": a block far from the reference";
+    std::string integ = c.integrator;
+    st.perturb_share = 0.5;
+    st.pmc_paths = "none";
+    if (integ.rfind("mlt:", 0) == 0) {
+        st.perturb_share = std::atof(integ.c_str() + 4);
+        integ = "mlt";
     }
+    if (integ.rfind("pmc+", 0) == 0) {
+        st.pmc_paths = integ.substr(4);
+        integ = "pmc";
+    }
+    st.integrator = integ;
+    Runs x = render_runs(ls, st, w, h);
+    double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));
+    double t_mean = (x.image_mean - ref_mean) / std::sqrt(own + ref_mean_var);
+    bool floor = integ != "pssmlt" && integ != "mmlt";
+    BlockVerdict v = judge_shape(x, ref_blocks, ref_mean, var_blocks, floor);
+    auto fails = [](const BlockVerdict& b) { return b.p_sum <= 1e-4 || b.p_max <= 1e-4; };
+    double smallest = 0;
+    for (double e : {0.02, 0.05, 0.10})
+        if (fails(judge_shape(x, ref_blocks, ref_mean, var_blocks, floor, e))) { smallest = e; break; }
+    std::printf("[%s %s] mean %+.2f%% of the reference (t %.2f, %.0f uniform spp per run); %d blocks: sum t^2 "
+                "%.1f (p %.3g), max |t| %.2f (p %.3g); smallest quadrant bias rejected: %s\n",
+                c.scene, c.integrator, 100 * (x.image_mean / ref_mean - 1), t_mean, x.uniform_spp, v.blocks, v.sum_t2,
+                v.p_sum, v.max_t, v.p_max,
+                smallest > 0 ? (std::to_string((int)std::lround(100 * smallest)) + "%").c_str() : "none up to 10%");
+    EXPECT_LT(std::fabs(t_mean), 5.0) << c.integrator << ": the image mean";
+    EXPECT_GT(v.p_sum, 1e-4) << c.integrator << ": a bias over a region of blocks";
+    EXPECT_GT(v.p_max, 1e-4) << c.integrator << ": a block far from the reference";
 }
 
-INSTANTIATE_TEST_SUITE_P(Scenes, Converges,
-                         ::testing::Values(SceneCase{"cornell", 256}, SceneCase{"caustic", 256}, SceneCase{"door", 256}),
-                         [](const auto& info) { return std::string(info.param.name); });
+std::vector<ConvergeCase> converge_cases() {
+    std::vector<ConvergeCase> v;
+    for (const char* scene : {"cornell", "caustic", "door"})
+        for (const char* integ :
+             {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "pmc+erpt", "pmc+mlt", "erpt", "mlt", "mlt:0", "mlt:1"})
+            v.push_back({scene, integ});
+    return v;
+}
+
+INSTANTIATE_TEST_SUITE_P(Scenes, Converges, ::testing::ValuesIn(converge_cases()), [](const auto& info) {
+    std::string n = std::string(info.param.scene) + "_" + info.param.integrator;
+    for (char& ch : n)
+        if (!std::isalnum((unsigned char)ch)) ch = '_';
+    return n;
+});
 
 }  // namespace
