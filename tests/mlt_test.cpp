@@ -194,6 +194,53 @@ TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
     }
 }
 
+// A chain replays its seed from the seed's numbers (mlt.cl: mlt_seed keeps
+// only the energy, film point and colour): for every candidate with energy,
+// the replay (mv_seed_into) builds a path, at the recorded film point
+// (exactly: the same arithmetic), whose colour (mv_colour, over its largest
+// channel) is the recorded one's within 1e-4. A chain that cannot replay
+// deposits the recorded energy there in that colour (mlt.cl); this checks
+// that it is the rare case. Cornell, caustic, door at 64 x 64, 2 seeds each.
+TEST(Mlt, SeedsReplayAsRecorded) {
+    Device& dev = mlt_test::device();
+    for (const char* name : {"cornell", "caustic", "door"}) {
+        auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
+        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
+        GpuScene gs(dev, ls.scene, ls.bvh, si);
+        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
+        cl_kernel k = prog.kernel("mlt_replay_check");
+        const size_t npix = 64 * 64, slot = 16 + 2;
+        Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
+        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt replay check");
+        size_t seeds = 0, lost = 0, moved = 0, recoloured = 0;
+        double worst = 0;
+        for (unsigned seed = 1; seed <= 2; ++seed) {
+            cl_uint i = gs.bind(k, 0);
+            set_arg(k, i++, slots);
+            set_arg(k, i++, out);
+            set_arg(k, i++, (cl_uint)seed);
+            dev.run(k, npix);
+            std::vector<float> r(npix * 4);
+            dev.read(out, r.data(), r.size() * sizeof(float));
+            for (size_t p = 0; p < npix; ++p) {
+                const float* o = &r[4 * p];
+                if (!(o[0] > 0)) continue;
+                ++seeds;
+                if (o[1] < 1) { ++lost; continue; }
+                if (o[2] != 0) ++moved;
+                worst = std::max(worst, (double)o[3]);
+                if (o[3] > 1e-4) ++recoloured;
+            }
+        }
+        std::printf("%s: %zu seeds with energy, %zu not replayed, %zu at another film point, %zu of another colour "
+                    "(worst %.2e)\n", name, seeds, lost, moved, recoloured, worst);
+        EXPECT_GT(seeds, 50u) << name;
+        EXPECT_EQ(lost, 0u) << name;
+        EXPECT_EQ(moved, 0u) << name;
+        EXPECT_EQ(recoloured, 0u) << name;
+    }
+}
+
 // The door (light through a gap) at 64x64: chains move under both kinds
 // (acceptance above 0 and below 1 each, jumps of a pixel or more) and the
 // image is finite; its mean against the reference: Converges (integrators_test.cpp).

@@ -77,7 +77,7 @@ private:
     unsigned L_;
     GpuScene gs_;
     cl_kernel ks_, kc_;
-    Buffer film_, energy_, rays_, stats_, starts_, seeds_;
+    Buffer film_, energy_, rays_, stats_, starts_, seeds_, seed_info_;
     cl_uint chain_seed_, seed_seed_;
     std::mt19937 rng_;
     std::vector<float> e_;

@@ -121,6 +121,8 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     kc_ = prog.kernel(cfg.chain_kernel);
     film_ = dev.alloc(npix_ * 3 * sizeof(float), nullptr, "film");
     energy_ = dev.alloc(npix_ * sizeof(float), nullptr, "seed energies");
+    // mlt: each seed's film point and colour, deposited if its chain cannot replay it
+    if (cfg.replay) seed_info_ = dev.alloc(npix_ * 2 * sizeof(cl_float4), nullptr, "mlt seed film points");
     rays_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
     stats_ = dev.alloc(32 * sizeof(cl_uint), nullptr, "chain counters");
     starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
@@ -146,6 +148,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
         set_arg(ks_, i++, seeds_);
     }
     set_arg(ks_, i++, energy_);
+    if (cfg_.replay) set_arg(ks_, i++, seed_info_);
     set_arg(ks_, i++, rays_);
     set_arg(ks_, i++, seed_seed_);
     set_arg(ks_, i++, (cl_uint)g);
@@ -170,6 +173,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
         set_arg(kc_, j++, film_);
         set_arg(kc_, j++, seeds_);
         set_arg(kc_, j++, starts_);
+        if (cfg_.replay) set_arg(kc_, j++, seed_info_);
         set_arg(kc_, j++, rays_);
         set_arg(kc_, j++, stats_);
         set_arg(kc_, j++, (cl_uint)list.size());

@@ -1,7 +1,8 @@
 /* mlt.cl: Metropolis light transport over whole paths (mlt.h).
  * mlt_seed: one bidirectional seed per pixel (candidate: every split of a
- *   camera and a light walk of one length, mv_seed); writes its energy.
- *   reads: scene; writes: energy, ray_count.
+ *   camera and a light walk of one length, mv_seed); writes its energy and,
+ *   in seed_info[2 pix], [2 pix + 1], its film point and the kept split's
+ *   colour. reads: scene; writes: energy, seed_info, ray_count.
  * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
  *   id * mv_slot) and makes `steps` mutations (bidirectional, or with
  *   probability `share` a perturbation for a path one can move: lens,
@@ -11,7 +12,8 @@
  *   (expected values). reads: scene, starts; writes: slots, film, ray_count,
  *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
  *   film jump x 1024; [5, 6, 7] the same for lens perturbations, [8, 9, 10]
- *   for caustic perturbations, [11, 12, 13] for multi-chain ones; [2] chains whose seed did not replay; [4] the
+ *   for caustic perturbations, [11, 12, 13] for multi-chain ones; [2] chains whose seed did not replay (they
+ *   deposit their energy at the seed's film point, in its colour, from seed_info); [4] the
  *   longest run of rejections; from LENS_STATS, per lens size: proposed,
  *   accepted, sum of a jump^2; from ANGLE_STATS the same for the angle sizes
  *   of the caustic and multi-chain perturbations). Film offsets draw their
@@ -21,7 +23,8 @@
 #define MLT_SEED_STREAM 0x6d6c7473u
 #define MLT_CHAIN_STREAM 0x6d6c7463u
 
-__kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_count, uint seed, uint gen) {
+__kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* seed_info, __global uint* ray_count, uint seed,
+                       uint gen) {
     int pix = get_global_id(0);
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
@@ -32,12 +35,16 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global uint* ray_
     float2 u;
     int K;
     uint rays = 0;
-    energy[pix] = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &rays);
+    float3 col = (float3)(0.0f);
+    float e = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &col, &rays);
+    energy[pix] = e;
+    seed_info[2 * pix] = (float4)(u, 0.0f, 0.0f);
+    seed_info[2 * pix + 1] = (float4)(col, 0.0f);
     atomic_add(ray_count, rays);
 }
 
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
-                         __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
+                         const __global float4* seed_info, __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
                          uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap) {
     uint id = get_global_id(0);
     if (id >= count) return;
@@ -59,6 +66,12 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     }
     float Fx = K > 0 ? luminance(cx) : 0.0f;
     if (!(Fx > 0.0f) || !isfinite(Fx)) {
+        /* The seed did not replay into a path that evaluates (a shading-normal case
+         * the seed's splits let through): its energy goes where the seed put it,
+         * with the colour it recorded, as erpt keeps a seed it cannot move. */
+        float4 at = seed_info[2 * starts[id]], c = seed_info[2 * starts[id] + 1];
+        float lc = luminance(c.xyz);
+        if (lc > 0.0f && isfinite(lc)) film_splat(film, info, at.x, at.y, c.xyz * (ed / lc));
         atomic_add(ray_count, rays);
         atomic_inc(stats + 2);
         return;

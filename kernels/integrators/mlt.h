@@ -939,7 +939,7 @@ static inline int mv_assemble(const Scene* s, const BdVertex* z, int nz, const B
 }
 
 static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVertex* w, PathView* a, float2* u,
-                            int* Kout, uint* rays) {
+                            int* Kout, float3* col_pick, uint* rays) {
     Camera c = s->info->camera;
     int kmax = mv_maxv(s);
     float4 q = mv_rand(r);
@@ -996,7 +996,10 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
         float e = mv_ratio(s, a, 0, K + 1, 1.0f, &col) / (n * prob);
         if (!(e > 0.0f) || !isfinite(e)) continue;
         sum += e;
-        if (g.x * sum < e) pick = j;
+        if (g.x * sum < e) {
+            pick = j;
+            *col_pick = col;
+        }
     }
     if (pick < 0) return 0.0f;
     /* the kept split again, viewed by a */
@@ -1012,7 +1015,8 @@ static inline int mv_seed_into(const Scene* s, int pix, MvRng* r, BdVertex* z, _
     BdVertex w[MV_MAX_VERTS];
     PathView a;
     int K = 0;
-    if (!(mv_seed(s, pix, r, z, w, &a, u, &K, rays) > 0.0f)) return 0;
+    float3 col;
+    if (!(mv_seed(s, pix, r, z, w, &a, u, &K, &col, rays) > 0.0f)) return 0;
     for (int i = 1; i <= K; ++i) {
         BdVertex v = pv_get(&a, i);
         xv[i - 1] = mv_pack(&v);

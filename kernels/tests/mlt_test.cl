@@ -165,3 +165,39 @@ __kernel void mlt_mchain_ratio(SCENE_PARAMS, __global LightVertex* slots, __glob
         return;
     }
 }
+
+/* mlt_replay_check: candidate id's seed (mv_seed: energy, film point, the
+ * kept split's colour, as mlt_seed records them) and its replay into a slot
+ * (mv_seed_into from the same numbers, as mlt_chains does): out[4 id ..]:
+ * the energy, the replayed length (0: did not replay), the film point's
+ * distance, the largest difference of the two colours over their largest
+ * channels (the replayed path's from mv_colour; 1 if either is 0). */
+__kernel void mlt_replay_check(SCENE_PARAMS, __global LightVertex* slots, __global float* out, uint seed) {
+    int id = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int npix = info->camera.width * info->camera.height;
+    if (id >= npix) return;
+    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global float* o = out + 4 * id;
+    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS];
+    PathView a;
+    float2 u, ur;
+    int K;
+    uint rays = 0;
+    float3 col = (float3)(0.0f);
+    MvRng r = {seed, 3u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    float e = mv_seed(&s, id, &r, z, w, &a, &u, &K, &col, &rays);
+    MvRng rr = {seed, 3u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    int Kr = mv_seed_into(&s, id, &rr, z, xv, &ur, &rays);
+    o[0] = e;
+    o[1] = (float)Kr;
+    o[2] = Kr > 0 ? length(ur - u) : 0.0f;
+    o[3] = 1.0f;
+    if (Kr > 0) {
+        PathView xs = mv_self(xv, Kr);
+        float L;
+        float3 c = mv_colour(&s, &xs, &L);
+        float mc = max3(c), mr = max3(col);
+        if (mc > 0.0f && mr > 0.0f) o[3] = max3(fabs(c / mc - col / mr));
+    }
+}
