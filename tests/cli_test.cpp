@@ -182,16 +182,16 @@ TEST(Cli, TimeLimitStopsAndWrites) {
     expect_png(png, 32, 32);
 }
 
-TEST(Cli, SigintStopsAndWritesImage) {
-    // Warm the program cache first so the signal lands while rendering, not while compiling.
-    std::string warm = fresh_output("cli_sigint_warm.png");
-    ASSERT_EQ(run_mlt("sigint_warm", "render " + cornell() + " --width 32 --height 32 --spp 1 -o " + quote(warm) + " --quiet").rc, 0);
-
-    std::string png = fresh_output("cli_sigint.png");
-    std::string out = mlt_test::tmp_path("cli_sigint.stdout"), err = mlt_test::tmp_path("cli_sigint.stderr");
+// Runs `mlt render SCENE --width 32 --height 32 --spp 1e7 --quiet -o OUT
+// extra...`, sends SIGINT about 2 s into the render, and checks it stops
+// within 10 s, exits 0, says "interrupted" and writes OUT.
+void sigint_render(const std::string& tag, const std::string& scene, const std::string& out_img,
+                   const std::vector<std::string>& extra) {
+    std::string out = mlt_test::tmp_path("cli_sigint_" + tag + ".stdout"), err = mlt_test::tmp_path("cli_sigint_" + tag + ".stderr");
     // Everything the child needs is prepared before fork (no allocation after it).
-    std::vector<std::string> args = {kMlt, "render", mlt_test::scene_path("cornell.gltf"), "--width", "32", "--height", "32",
-                                     "--spp", "10000000", "-o", png, "--quiet"};
+    std::vector<std::string> args = {kMlt, "render", scene, "--width", "32", "--height", "32",
+                                     "--spp", "10000000", "-o", out_img, "--quiet"};
+    args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(&a[0]);
     argv.push_back(nullptr);
@@ -235,23 +235,54 @@ TEST(Cli, SigintStopsAndWritesImage) {
     while (read_all(err).find(" triangles, ") == std::string::npos && !exited &&
            std::chrono::duration<double>(Clock::now() - t0).count() < 20.0)
         exited = wait_for(0.05, &status);
-    ASSERT_FALSE(exited) << "mlt exited before rendering: " << read_all(err);
+    ASSERT_FALSE(exited) << tag << ": mlt exited before rendering: " << read_all(err);
     exited = wait_for(2.0, &status);
-    ASSERT_FALSE(exited) << "mlt finished 1e7 spp before the signal (rc " << decode_status(status) << ")";
+    ASSERT_FALSE(exited) << tag << ": mlt finished 1e7 spp before the signal (rc " << decode_status(status) << ")";
     ASSERT_EQ(kill(pid, SIGINT), 0);
     auto t1 = Clock::now();
     exited = wait_for(15.0, &status);
     if (!exited) {
         kill(pid, SIGKILL);
         waitpid(pid, &status, 0);
-        FAIL() << "mlt did not stop within 15 s of SIGINT";
+        FAIL() << tag << ": mlt did not stop within 15 s of SIGINT";
     }
     double stop_s = std::chrono::duration<double>(Clock::now() - t1).count();
     EXPECT_EQ(decode_status(status), 0) << read_all(err);
-    EXPECT_LT(stop_s, 10.0);
-    EXPECT_NE(read_all(out).find("interrupted"), std::string::npos) << "summary: " << read_all(out);
+    EXPECT_LT(stop_s, 10.0) << tag;
+    EXPECT_NE(read_all(out).find("interrupted"), std::string::npos) << tag << " summary: " << read_all(out);
     EXPECT_NE(read_all(err).find("wrote "), std::string::npos) << read_all(err);
+}
+
+TEST(Cli, SigintStopsAndWritesImage) {
+    // Warm the program cache first so the signal lands while rendering, not while compiling.
+    std::string warm = fresh_output("cli_sigint_warm.png");
+    ASSERT_EQ(run_mlt("sigint_warm", "render " + cornell() + " --width 32 --height 32 --spp 1 -o " + quote(warm) + " --quiet").rc, 0);
+    std::string png = fresh_output("cli_sigint.png");
+    sigint_render("cornell", mlt_test::scene_path("cornell.gltf"), png, {});
     expect_png(png, 32, 32);
+}
+
+// Every integrator interrupted about 2 s into a furnace render (albedo 0.5,
+// emission 1: every pixel 2) stops, writes its image so far, and that image
+// is the furnace value: its mean within 3% (a few hundred samples per pixel
+// at least: pt's mean is within 0.2%, a chain generation cut short leaves
+// the chains' deposits unbiased but noisier).
+TEST(Cli, SigintImageIsTheFurnaceValueForEveryIntegrator) {
+    std::string scene = mlt_test::furnace_scene(0.5, 1.0);
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
+        std::string warm = fresh_output(std::string("cli_sigint_warm_") + integ + ".exr");
+        ASSERT_EQ(run_mlt(std::string("sigint_warm_") + integ, "render " + quote(scene) + " --width 32 --height 32 --spp 1 "
+                          "--integrator " + integ + " -o " + quote(warm) + " --quiet").rc, 0) << integ;
+        std::string exr = fresh_output(std::string("cli_sigint_") + integ + ".exr");
+        sigint_render(integ, scene, exr, {"--integrator", integ});
+        int w = 0, h = 0;
+        std::vector<float> px = mlt::read_image(exr, &w, &h);
+        ASSERT_EQ(px.size(), 32u * 32u * 3u) << integ;
+        double mean = 0;
+        for (float v : px) mean += v / px.size();
+        std::printf("[%s] interrupted furnace image mean %.4f (answer 2)\n", integ, mean);
+        EXPECT_NEAR(mean, 2.0, 0.06) << integ;
+    }
 }
 
 TEST(Cli, UnknownOutputExtensionIsOneLineError) {

@@ -132,19 +132,29 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 per.resize(depths);
                 for (int d = 0; d < depths; ++d) per[d] = std::max(1, (int)std::llround(count / ((d + 2) * wsum)));
             }
-            for (int d = 0; d < (int)per.size(); ++d) {
-                unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
-                auto tb = Clock::now();
-                std::vector<float> more = cp.bootstrap(0, first, per[d], mmlt ? d : -1);
-                sh.launched(di, per[d], tb);
-                for (size_t i = 0; i < more.size(); ++i) {
-                    sum += more[i];
-                    fidx.push_back(mmlt ? (unsigned)d + (unsigned)depths * (first + (unsigned)i) : first + (unsigned)i);
+            // In launches of about 2^20 paths (whole passes where it can), so that Ctrl-C or a peer's
+            // stop ends a large bootstrap (20 M paths for --spp 1e7 at 32 x 32 took 80 s in one launch).
+            const int chunk = (int)std::max<size_t>(npix, ((size_t)1 << 20) / npix * npix);
+            // Once stopped, each depth still gets one launch of at most a pass (mmlt: a depth without
+            // bootstrap samples would have no b_d, and its light would be missing from the image).
+            for (int d = 0; d < (int)per.size(); ++d)
+                for (int done = 0; done < per[d];) {
+                    bool stop = interrupt_flag().load() || peer_stop_flag().load();
+                    if (stop && done > 0) break;
+                    int c = std::min(per[d] - done, stop ? (int)npix : chunk);
+                    unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
+                    auto tb = Clock::now();
+                    std::vector<float> more = cp.bootstrap(0, first, c, mmlt ? d : -1);
+                    sh.launched(di, c, tb);
+                    for (size_t i = 0; i < more.size(); ++i) {
+                        sum += more[i];
+                        fidx.push_back(mmlt ? (unsigned)d + (unsigned)depths * (first + (unsigned)i) : first + (unsigned)i);
+                    }
+                    f.insert(f.end(), more.begin(), more.end());
+                    if (mmlt) drawn[d] += c;
+                    sh.spent += c;
+                    done += c;
                 }
-                f.insert(f.end(), more.begin(), more.end());
-                if (mmlt) drawn[d] += per[d];
-                sh.spent += per[d];
-            }
         };
         auto t0 = Clock::now();
         add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix));
@@ -155,10 +165,9 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             mutations = ((double)sh.budget - (double)sh.spent.load()) / ndev;
         else
             mutations = kMutationRateOfPathRate * path_rate * std::max(0.0, st.time_limit - sh.elapsed());
-        int n = st.chains > 0 ? st.chains
-                              : pssmlt_chains(population_rule(dev.info(), cp.work_group(),
-                                                              ChainPipeline::bytes_per_chain(cp.dims())),
-                                              mutations);
+        PopulationRule rule = population_rule(dev.info(), cp.work_group(), ChainPipeline::bytes_per_chain(cp.dims()));
+        int n = st.chains > 0 ? st.chains : pssmlt_chains(rule, mutations);
+        auto stopping = [] { return interrupt_flag().load() || peer_stop_flag().load(); };
         // pbrt-v3's 100 bootstrap samples per chain, so no single sample starts
         // many chains; a small sample budget leaves at least half to the chains.
         if (st.bootstrap <= 0) {
@@ -177,8 +186,12 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             else want = std::min(want, std::max((long long)f.size(),
                                                 (long long)(0.25 * path_rate * std::max(0.0, st.time_limit - sh.elapsed()))));
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
-            if (extra > 0) add_bootstrap(extra);
+            if (extra > 0 && !stopping()) add_bootstrap(extra);
         }
+        // Stopped during the bootstrap (Ctrl-C, a peer's stop): the least population, so that its
+        // allocation and one launch give the image without the wait (--spp 1e7 at 32 x 32 sized
+        // 2.5 GB of chains: tens of seconds to write before the first launch).
+        if (stopping()) n = std::min(n, std::max(1, rule.min_chains));
         {
             std::lock_guard<std::mutex> lk(sh.mu);
             boot_sum += sum;
