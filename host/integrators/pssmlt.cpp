@@ -124,6 +124,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         std::vector<unsigned> fidx;            // seed index of f[i]
         std::vector<unsigned> drawn(depths, 0);
         double sum = 0;
+        double boot_deadline = INFINITY;  // render seconds after which the bootstrap stops drawing
         auto add_bootstrap = [&](long long count) {
             std::vector<int> per(1, (int)count);
             if (mmlt) {
@@ -132,14 +133,15 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 per.resize(depths);
                 for (int d = 0; d < depths; ++d) per[d] = std::max(1, (int)std::llround(count / ((d + 2) * wsum)));
             }
-            // In launches of about 2^20 paths (whole passes where it can), so that Ctrl-C or a peer's
-            // stop ends a large bootstrap (20 M paths for --spp 1e7 at 32 x 32 took 80 s in one launch).
-            const int chunk = (int)std::max<size_t>(npix, ((size_t)1 << 20) / npix * npix);
+            // In launches of about 2^16 paths (whole passes where it can), so that Ctrl-C, a peer's
+            // stop or the deadline ends a large bootstrap (20 M paths for --spp 1e7 at 32 x 32 took
+            // 80 s in one launch).
+            const int chunk = (int)std::max<size_t>(npix, ((size_t)1 << 16) / npix * npix);
             // Once stopped, each depth still gets one launch of at most a pass (mmlt: a depth without
             // bootstrap samples would have no b_d, and its light would be missing from the image).
             for (int d = 0; d < (int)per.size(); ++d)
                 for (int done = 0; done < per[d];) {
-                    bool stop = interrupt_flag().load() || peer_stop_flag().load();
+                    bool stop = interrupt_flag().load() || peer_stop_flag().load() || sh.elapsed() > boot_deadline;
                     if (stop && done > 0) break;
                     int c = std::min(per[d] - done, stop ? (int)npix : chunk);
                     unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
@@ -180,14 +182,15 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 if (!sh.budget) want = std::max(want, (long long)(0.05 * path_rate * st.time_limit));
             }
             if (sh.budget) want = std::min<long long>(want, (long long)(sh.budget / (2 * ndev)));
-            // A timed render: the bootstrap takes at most a quarter of the time left at this device's
-            // path rate (mmlt's 2000 per depth took a device 4x slower than its peer 4 s past a 3 s
-            // --time, its peer idle meanwhile).
-            else want = std::min(want, std::max((long long)f.size(),
-                                                (long long)(0.25 * path_rate * std::max(0.0, st.time_limit - sh.elapsed()))));
+            // A timed render: the extra bootstrap ends a quarter of the time left from now, whatever
+            // it has drawn by then (mmlt's 2000 per depth took a device 4x slower than its peer 4 s
+            // past a 3 s --time, its peer idle meanwhile; a cap on the count from the first pass's
+            // rate, which carries the first launch's cost, left a fast device 72 paths per depth).
+            else boot_deadline = sh.elapsed() + 0.25 * std::max(0.0, st.time_limit - sh.elapsed());
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
             if (extra > 0 && !stopping()) add_bootstrap(extra);
         }
+        boot_deadline = INFINITY;
         // Stopped during the bootstrap (Ctrl-C, a peer's stop): the least population, so that its
         // allocation and one launch give the image without the wait (--spp 1e7 at 32 x 32 sized
         // 2.5 GB of chains: tens of seconds to write before the first launch).
