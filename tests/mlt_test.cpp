@@ -16,6 +16,40 @@ using namespace mlt;
 
 namespace {
 
+// A test kernel of tests/mlt_test.cl run over the 64 x 64 candidates of a
+// scene (max depth 16): its arguments are the scene, `slots` path slots per
+// candidate, an output of `floats` per candidate, the seed and then `extra`'s.
+class CandidateKernel {
+public:
+    CandidateKernel(const mlt_test::LoadedScene& ls, const char* kernel, int slots, int floats)
+        : dev_(mlt_test::device()), floats_(floats),
+          gs_(dev_, ls.scene, ls.bvh, make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"))) {
+        k_ = dev_.program("tests/mlt_test.cl", program_defines(ls.scene, false)).kernel(kernel);
+        slots_ = dev_.alloc(kNpix * slots * (16 + 2) * sizeof(LightVertex), nullptr, "mlt test paths");
+        out_ = dev_.alloc(kNpix * floats * sizeof(float), nullptr, "mlt test outputs");
+    }
+    // One pass: `floats` numbers per candidate.
+    std::vector<float> run(unsigned seed, const std::vector<float>& extra = {}) {
+        cl_uint i = gs_.bind(k_, 0);
+        set_arg(k_, i++, slots_);
+        set_arg(k_, i++, out_);
+        set_arg(k_, i++, (cl_uint)seed);
+        for (float x : extra) set_arg(k_, i++, (cl_float)x);
+        dev_.run(k_, kNpix);
+        std::vector<float> r(kNpix * floats_);
+        dev_.read(out_, r.data(), r.size() * sizeof(float));
+        return r;
+    }
+    static constexpr size_t kNpix = 64 * 64;
+
+private:
+    Device& dev_;
+    int floats_;
+    GpuScene gs_;
+    cl_kernel k_;
+    Buffer slots_, out_;
+};
+
 // For proposals x -> y of the bidirectional mutation, the ratio
 // T(y->x) f(y) / (T(x->y) f(x)) and the same ratio computed for the move
 // y -> x (y's new vertices deleted, x's put back: P_d and P_a of the other
@@ -25,31 +59,17 @@ namespace {
 // Cornell (diffuse), caustic (glass: delta vertices, light tracing) and
 // door, with the lens share 0.5 (the share enters both ratios) and 0.
 TEST(Mlt, BidirectionalRatiosAreReciprocal) {
-    Device& dev = mlt_test::device();
     for (const char* name : {"cornell", "caustic", "door"}) {
         auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
-        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
-        GpuScene gs(dev, ls.scene, ls.bvh, si);
-        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
-        cl_kernel k = prog.kernel("mlt_reciprocity");
-        const size_t npix = 64 * 64, slot = 16 + 2;
-        Buffer slots = dev.alloc(npix * 2 * slot * sizeof(LightVertex), nullptr, "mlt test paths");
-        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt test ratios");
+        CandidateKernel k(ls, "mlt_reciprocity", 2, 4);
         for (float lens_p : {0.5f, 0.0f}) {
             size_t pairs = 0, off = 0, irreversible = 0, longer = 0, shorter = 0;
             double worst = 0;
             // The door is dark: 47 of 2 x 4096 seeds carry light; 24 passes there.
             const bool door = std::string(name) == "door";
             for (unsigned seed = 1; seed <= (door ? 24u : 2u); ++seed) {
-                cl_uint i = gs.bind(k, 0);
-                set_arg(k, i++, slots);
-                set_arg(k, i++, out);
-                set_arg(k, i++, (cl_uint)seed);
-                set_arg(k, i++, (cl_float)lens_p);
-                dev.run(k, npix);
-                std::vector<float> r(npix * 4);
-                dev.read(out, r.data(), r.size() * sizeof(float));
-                for (size_t p = 0; p < npix; ++p) {
+                std::vector<float> r = k.run(seed, {lens_p});
+                for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
                     const float* o = &r[4 * p];
                     if (o[3] < 0) continue;
                     ++pairs;
@@ -80,26 +100,13 @@ TEST(Mlt, BidirectionalRatiosAreReciprocal) {
 // size) at its own film point (1e-2 px), and its light-tracing weight has the
 // colour of f (1e-3 of the largest channel: the two differ by scalar factors).
 TEST(Mlt, CausticPerturbationRetracesItsPath) {
-    Device& dev = mlt_test::device();
     auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 64, 64);
-    SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
-    GpuScene gs(dev, ls.scene, ls.bvh, si);
-    Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
-    cl_kernel k = prog.kernel("mlt_caustic_self");
-    const size_t npix = 64 * 64, slot = 16 + 2;
-    Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
-    Buffer out = dev.alloc(npix * 8 * sizeof(float), nullptr, "mlt caustic check");
+    CandidateKernel k(ls, "mlt_caustic_self", 1, 8);
     size_t paths = 0, off = 0, moved = 0, other = 0;
     double worst_d = 0, worst_px = 0, worst_c = 0;
     for (unsigned seed = 1; seed <= 8; ++seed) {
-        cl_uint i = gs.bind(k, 0);
-        set_arg(k, i++, slots);
-        set_arg(k, i++, out);
-        set_arg(k, i++, (cl_uint)seed);
-        dev.run(k, npix);
-        std::vector<float> r(npix * 8);
-        dev.read(out, r.data(), r.size() * sizeof(float));
-        for (size_t p = 0; p < npix; ++p) {
+        std::vector<float> r = k.run(seed);
+        for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
             const float* o = &r[8 * p];
             if (o[6] < 0) continue;
             ++paths;
@@ -130,7 +137,6 @@ TEST(Mlt, CausticPerturbationRetracesItsPath) {
 // falloff toward the floor point X) and the caustic scene with a rough metal
 // floor (GGX roughness 0.3: paths E D S S X M L with M on the floor).
 TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
-    Device& dev = mlt_test::device();
     mlt_test::ensure_tmp_dir();
     // the caustic with its floor rough metal
     std::ifstream in(mlt_test::scene_path("caustic.gltf"));
@@ -157,24 +163,12 @@ TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
     }
     for (const std::string& path : {spot_path, caustic_path}) {
         auto ls = mlt_test::load(path, 64, 64);
-        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
-        GpuScene gs(dev, ls.scene, ls.bvh, si);
-        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
-        cl_kernel k = prog.kernel("mlt_mchain_ratio");
-        const size_t npix = 64 * 64, slot = 16 + 2;
-        Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
-        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt multi-chain ratios");
+        CandidateKernel k(ls, "mlt_mchain_ratio", 1, 4);
         size_t moves = 0, off = 0, with_suffix = 0;
         double worst = 0;
         for (unsigned seed = 1; seed <= 8; ++seed) {
-            cl_uint i = gs.bind(k, 0);
-            set_arg(k, i++, slots);
-            set_arg(k, i++, out);
-            set_arg(k, i++, (cl_uint)seed);
-            dev.run(k, npix);
-            std::vector<float> r(npix * 4);
-            dev.read(out, r.data(), r.size() * sizeof(float));
-            for (size_t p = 0; p < npix; ++p) {
+            std::vector<float> r = k.run(seed);
+            for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
                 const float* o = &r[4 * p];
                 if (o[3] < 0) continue;
                 ++moves;
@@ -202,27 +196,14 @@ TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
 // deposits the recorded energy there in that colour (mlt.cl); this checks
 // that it is the rare case. Cornell, caustic, door at 64 x 64, 2 seeds each.
 TEST(Mlt, SeedsReplayAsRecorded) {
-    Device& dev = mlt_test::device();
     for (const char* name : {"cornell", "caustic", "door"}) {
         auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
-        SceneInfo si = make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"));
-        GpuScene gs(dev, ls.scene, ls.bvh, si);
-        Program& prog = dev.program("tests/mlt_test.cl", program_defines(ls.scene, false));
-        cl_kernel k = prog.kernel("mlt_replay_check");
-        const size_t npix = 64 * 64, slot = 16 + 2;
-        Buffer slots = dev.alloc(npix * slot * sizeof(LightVertex), nullptr, "mlt test paths");
-        Buffer out = dev.alloc(npix * 4 * sizeof(float), nullptr, "mlt replay check");
+        CandidateKernel k(ls, "mlt_replay_check", 1, 4);
         size_t seeds = 0, lost = 0, moved = 0, recoloured = 0;
         double worst = 0;
         for (unsigned seed = 1; seed <= 2; ++seed) {
-            cl_uint i = gs.bind(k, 0);
-            set_arg(k, i++, slots);
-            set_arg(k, i++, out);
-            set_arg(k, i++, (cl_uint)seed);
-            dev.run(k, npix);
-            std::vector<float> r(npix * 4);
-            dev.read(out, r.data(), r.size() * sizeof(float));
-            for (size_t p = 0; p < npix; ++p) {
+            std::vector<float> r = k.run(seed);
+            for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
                 const float* o = &r[4 * p];
                 if (!(o[0] > 0)) continue;
                 ++seeds;
