@@ -31,7 +31,6 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
-#include <functional>
 
 #include "block_stats.h"
 #include "common.h"

@@ -40,7 +40,6 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdio>
-#include <random>
 
 #include "block_stats.h"
 #include "common.h"

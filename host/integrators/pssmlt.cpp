@@ -124,8 +124,9 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         std::vector<unsigned> fidx;            // seed index of f[i]
         std::vector<unsigned> drawn(depths, 0);
         double sum = 0;
-        double boot_deadline = INFINITY;  // render seconds after which the bootstrap stops drawing
-        auto add_bootstrap = [&](long long count) {
+        auto stopping = [] { return interrupt_flag().load() || peer_stop_flag().load(); };
+        // deadline: render seconds after which the bootstrap stops drawing
+        auto add_bootstrap = [&](long long count, double deadline) {
             std::vector<int> per(1, (int)count);
             if (mmlt) {
                 double wsum = 0;
@@ -141,7 +142,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             // bootstrap samples would have no b_d, and its light would be missing from the image).
             for (int d = 0; d < (int)per.size(); ++d)
                 for (int done = 0; done < per[d];) {
-                    bool stop = interrupt_flag().load() || peer_stop_flag().load() || sh.elapsed() > boot_deadline;
+                    bool stop = stopping() || sh.elapsed() > deadline;
                     if (stop && done > 0) break;
                     int c = std::min(per[d] - done, stop ? (int)npix : chunk);
                     unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
@@ -159,7 +160,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 }
         };
         auto t0 = Clock::now();
-        add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix));
+        add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix), INFINITY);
         double path_rate = f.size() / std::max(1e-6, since(t0));
         // Mutations this device is expected to make, then the population.
         double mutations = 0;
@@ -169,7 +170,6 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             mutations = kMutationRateOfPathRate * path_rate * std::max(0.0, st.time_limit - sh.elapsed());
         PopulationRule rule = population_rule(dev.info(), cp.work_group(), ChainPipeline::bytes_per_chain(cp.dims()));
         int n = st.chains > 0 ? st.chains : pssmlt_chains(rule, mutations);
-        auto stopping = [] { return interrupt_flag().load() || peer_stop_flag().load(); };
         // pbrt-v3's 100 bootstrap samples per chain, so no single sample starts
         // many chains; a small sample budget leaves at least half to the chains.
         if (st.bootstrap <= 0) {
@@ -181,16 +181,16 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                 want = std::max(want, 2000ll * depths);
                 if (!sh.budget) want = std::max(want, (long long)(0.05 * path_rate * st.time_limit));
             }
+            double deadline = INFINITY;
             if (sh.budget) want = std::min<long long>(want, (long long)(sh.budget / (2 * ndev)));
             // A timed render: the extra bootstrap ends a quarter of the time left from now, whatever
             // it has drawn by then (mmlt's 2000 per depth took a device 4x slower than its peer 4 s
             // past a 3 s --time, its peer idle meanwhile; a cap on the count from the first pass's
             // rate, which carries the first launch's cost, left a fast device 72 paths per depth).
-            else boot_deadline = sh.elapsed() + 0.25 * std::max(0.0, st.time_limit - sh.elapsed());
+            else deadline = sh.elapsed() + 0.25 * std::max(0.0, st.time_limit - sh.elapsed());
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
-            if (extra > 0 && !stopping()) add_bootstrap(extra);
+            if (extra > 0 && !stopping()) add_bootstrap(extra, deadline);
         }
-        boot_deadline = INFINITY;
         // Stopped during the bootstrap (Ctrl-C, a peer's stop): the least population, so that its
         // allocation and one launch give the image without the wait (--spp 1e7 at 32 x 32 sized
         // 2.5 GB of chains: tens of seconds to write before the first launch).

@@ -36,16 +36,15 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* se
     int K;
     uint rays = 0;
     float3 col = (float3)(0.0f);
-    float e = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &col, &rays);
-    energy[pix] = e;
+    energy[pix] = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &col, &rays);
     seed_info[2 * pix] = (float4)(u, 0.0f, 0.0f);
     seed_info[2 * pix + 1] = (float4)(col, 0.0f);
     atomic_add(ray_count, rays);
 }
 
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
-                         const __global float4* seed_info, __global uint* ray_count, __global uint* stats, uint count, uint steps, float ed, uint seed,
-                         uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap) {
+                         const __global float4* seed_info, __global uint* ray_count, __global uint* stats, uint count,
+                         uint steps, float ed, uint seed, uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);

@@ -786,13 +786,11 @@ static inline float mv_caustic(const Scene* s, const __global LightVertex* xv, i
     return (Wy > 0.0f && isfinite(Wy)) ? fmin(1.0f, Wy / Wx) : 0.0f;
 }
 
-/* f of an E S^m1 D S^m2 X path in the multi-chain perturbation's
- * coordinates (film point, the direction w leaving D, the vertices after X):
- * the delta throughputs, f_s(D) |ns.w|, and X's emission or s_X e(X, Y) times
- * Y's factor toward this path's X (Y the vertex after X: its BSDF, or the
- * light's emission, spot falloff and sidedness included) times rest (the
- * colour from Y's edge on: mv_mchain_rest, common to x and y). */
-static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1, int m2, float3 rest) {
+/* f's factors of y1 .. X of an E S^m1 D S^m2 X path in the multi-chain
+ * perturbation's coordinates (film point, the direction w leaving D, the
+ * vertices after X): the delta throughputs, f_s(D) |ns.w|, and X's emission
+ * (X the light end) or s_X e(X, Y). */
+static inline float3 mv_mchain_prefix(const Scene* s, const PathView* pv, int m1, int m2) {
     float3 c = (float3)(1.0f);
     int n = m1 + m2 + 2;
     for (int i = 1; i <= n; ++i) {
@@ -811,6 +809,17 @@ static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1,
         }
         if (!bd_nonzero(c)) return c;
     }
+    return c;
+}
+
+/* f of that path in the same coordinates: the prefix times Y's factor toward
+ * this path's X (Y the vertex after X: its BSDF, or the light's emission,
+ * spot falloff and sidedness included) times rest (the colour from Y's edge
+ * on: mv_mchain_rest, common to x and y). */
+static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1, int m2, float3 rest) {
+    int n = m1 + m2 + 2;
+    float3 c = mv_mchain_prefix(s, pv, m1, m2);
+    if (n == pv->K || !bd_nonzero(c)) return c;
     /* Y = vertex n + 1, seen from X (mv_mchain_m: Y is not delta) */
     BdVertex y = pv_get(pv, n + 1);
     float3 wx = normalize(pv_pos(s, pv, n) - y.p);

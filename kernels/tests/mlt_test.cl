@@ -7,6 +7,21 @@
  * proposal built). slots: two path slots per work item (x, then y). */
 #include "integrators/mlt.h"
 
+#define TEST_SEED_STREAM 0x6d6c7473u  /* mlt.cl's MLT_SEED_STREAM */
+
+/* Candidate id's seed path for pass `seed` written into slot xv (mv_seed_into,
+ * as a chain replays it); returns its length (0: none). */
+static int test_seed(const Scene* s, int id, uint seed, __global LightVertex* xv, BdVertex* z, float2* ux, uint* rays) {
+    MvRng r = {seed, 0u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
+    return mv_seed_into(s, id, &r, z, xv, ux, rays);
+}
+
+/* The largest difference of two colours each over its largest channel (1 if either is black). */
+static float colour_gap(float3 a, float3 b) {
+    float ma = max3(a), mb = max3(b);
+    return (ma > 0.0f && mb > 0.0f) ? max3(fabs(a / ma - b / mb)) : 1.0f;
+}
+
 __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __global float* out, uint seed, float lens_p) {
     int id = get_global_id(0);
     Scene s = make_scene(SCENE_ARGS);
@@ -21,8 +36,7 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
-    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
     if (K == 0) return;
     for (uint t = 0; t < 16; ++t) {
         MvRng r = {seed, 1u, (uint)id, 1u + t, 0u, 0x6d6c7463u};
@@ -75,8 +89,7 @@ __kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __glob
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
-    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
     if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int m = mv_caustic_m(&xs);
@@ -89,36 +102,22 @@ __kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __glob
     o[0] = length(z[0].p - pv_get(&xs, 1).p);
     o[1] = u.x - ux.x;
     o[2] = u.y - ux.y;
-    float mw = max3(W), mf = max3(f);
-    float3 cw = mw > 0.0f ? W / mw : (float3)(0.0f), cf = mf > 0.0f ? f / mf : (float3)(0.0f);
+    float mw = max3(W);
+    float3 cw = mw > 0.0f ? W / mw : (float3)(0.0f);
     o[3] = cw.x; o[4] = cw.y; o[5] = cw.z;
     o[6] = (float)m;
-    o[7] = (mw > 0.0f && mf > 0.0f) ? max3(fabs(cw - cf)) : 1.0f;
+    o[7] = colour_gap(W, f);
 }
 
 /* f of an E S^m1 D S^m2 X ... path in the multi-chain perturbation's
- * coordinates recomputed from scratch for the path pv alone: the factors of
- * y1 .. X (as mv_mchain_value takes them) and everything after X by mv_span
- * on pv itself (so the vertex after X sees pv's X), its scale in *ls. */
+ * coordinates recomputed for the path pv alone: y1 .. X by
+ * mv_mchain_prefix, everything after X by mv_span on pv itself (so the vertex
+ * after X sees pv's X, where mv_mchain shares what follows it), its scale in *ls. */
 static float3 mchain_scratch(const Scene* s, const PathView* pv, int m1, int m2, float* ls) {
-    float3 c = (float3)(1.0f);
     int n = m1 + m2 + 2;
     *ls = 0.0f;
-    for (int i = 1; i <= n; ++i) {
-        BdVertex v = pv_get(pv, i);
-        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
-        if (i == pv->K) return c * mv_le(s, &v, wc);
-        BdVertex nx = pv_get(pv, i + 1);
-        float3 wl = normalize(nx.p - v.p), fs, fc, fl, phi;
-        if (i == m1 + 1) {
-            float pf, pr;
-            c *= bd_eval(&v, wc, wl, &pf, &pr) * fabs(dot(v.ns, wl));
-        } else {
-            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
-            c *= i == n ? fs * mv_edge(&v, &nx) : phi;
-        }
-    }
-    return c * mv_span(s, pv, n + 1, pv->K, ls);
+    float3 c = mv_mchain_prefix(s, pv, m1, m2);
+    return n < pv->K ? c * mv_span(s, pv, n + 1, pv->K, ls) : c;
 }
 
 /* mlt_mchain_ratio: for each candidate whose seed path the multi-chain
@@ -138,8 +137,7 @@ __kernel void mlt_mchain_ratio(SCENE_PARAMS, __global LightVertex* slots, __glob
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    MvRng rs = {seed, 0u, (uint)id, 0u, 0u, 0x6d6c7473u};
-    int K = mv_seed_into(&s, id, &rs, z, xv, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
     if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int code;
@@ -185,9 +183,9 @@ __kernel void mlt_replay_check(SCENE_PARAMS, __global LightVertex* slots, __glob
     int K;
     uint rays = 0;
     float3 col = (float3)(0.0f);
-    MvRng r = {seed, 3u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    MvRng r = {seed, 3u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
     float e = mv_seed(&s, id, &r, z, w, &a, &u, &K, &col, &rays);
-    MvRng rr = {seed, 3u, (uint)id, 0u, 0u, 0x6d6c7473u};
+    MvRng rr = {seed, 3u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
     int Kr = mv_seed_into(&s, id, &rr, z, xv, &ur, &rays);
     o[0] = e;
     o[1] = (float)Kr;
@@ -196,8 +194,6 @@ __kernel void mlt_replay_check(SCENE_PARAMS, __global LightVertex* slots, __glob
     if (Kr > 0) {
         PathView xs = mv_self(xv, Kr);
         float L;
-        float3 c = mv_colour(&s, &xs, &L);
-        float mc = max3(c), mr = max3(col);
-        if (mc > 0.0f && mr > 0.0f) o[3] = max3(fabs(c / mc - col / mr));
+        o[3] = colour_gap(mv_colour(&s, &xs, &L), col);
     }
 }
