@@ -87,7 +87,7 @@ TEST(MultiDevice, PmcWeighsGenerationsBySeeds) {
 namespace {
 
 struct DeviceStat {
-    double share = 0, busy = 0, idle = 0;
+    double share = 0, busy = 0, idle = 0, longest = 0, seconds = 0;
 };
 
 // A 3 s furnace render on the two PoCL devices, device 1 made `slow` times
@@ -114,7 +114,8 @@ std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, 
     std::vector<DeviceStat> r;
     for (size_t pos = s.find("{\"device\": "); pos != std::string::npos; pos = s.find("{\"device\": ", pos + 1)) {
         auto num = [&](const char* key) { return std::atof(s.c_str() + s.find(key, pos) + std::strlen(key)); };
-        r.push_back({num("\"share\": "), num("\"busy_fraction\": "), num("\"idle_at_end_seconds\": ")});
+        r.push_back({num("\"share\": "), num("\"busy_fraction\": "), num("\"idle_at_end_seconds\": "),
+                     num("\"longest_launch_seconds\": "), std::atof(s.c_str() + s.find("\"seconds\": ") + 11)});
     }
     EXPECT_EQ(r.size(), 2u) << s;
     return r;
@@ -123,9 +124,12 @@ std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, 
 // Balance with unequal devices: each device pulls work as it finishes
 // (samples) or runs its own chains until the shared stop, so its share
 // follows its throughput: made 4 times slower, device 1's share falls (to
-// well under its share at full speed), both stay busy (>= 70% of the render;
-// observed 90-100%), neither idles at the end more than about one flush
-// interval (1 s), and the image is still the furnace value (3%: a 3 s render).
+// well under its share at full speed), and the image is still the furnace
+// value (3%: a 3 s render). Neither device waits at the end longer than the
+// other's longest launch (it waits for the other's last one; 1.2 s at least,
+// about one flush interval): unloaded the fast one waits 0.35-0.4 s, under CI
+// load 1.3-1.4 s behind a slow launch of as long. Before that end each is busy
+// >= 70% of the time (observed 90-100%).
 class Balance : public ::testing::TestWithParam<const char*> {};
 TEST_P(Balance, SharesFollowThroughput) {
     double mean_fast = 0, mean_slow = 0;
@@ -133,12 +137,15 @@ TEST_P(Balance, SharesFollowThroughput) {
     auto slow = balance_run(GetParam(), 4, &mean_slow);
     ASSERT_EQ(fast.size(), 2u);
     ASSERT_EQ(slow.size(), 2u);
-    std::printf("%s: device 1 share %.3f at full speed, %.3f at 1/4; busy %.2f / %.2f, idle at end %.2f / %.2f s\n",
-                GetParam(), fast[1].share, slow[1].share, slow[0].busy, slow[1].busy, slow[0].idle, slow[1].idle);
+    std::printf("%s: device 1 share %.3f at full speed, %.3f at 1/4; busy %.2f / %.2f, idle at end %.2f / %.2f s, "
+                "longest launch %.2f / %.2f s of %.2f s\n",
+                GetParam(), fast[1].share, slow[1].share, slow[0].busy, slow[1].busy, slow[0].idle, slow[1].idle,
+                slow[0].longest, slow[1].longest, slow[0].seconds);
     EXPECT_LT(slow[1].share, 0.75 * fast[1].share);
     for (int d = 0; d < 2; ++d) {
-        EXPECT_GE(slow[d].busy, 0.7) << "device " << d;
-        EXPECT_LE(slow[d].idle, 1.2) << "device " << d;
+        const DeviceStat& other = slow[1 - d];
+        EXPECT_LE(slow[d].idle, std::max(1.2, 1.2 * other.longest + 0.1)) << "device " << d;
+        EXPECT_GE(slow[d].busy * slow[d].seconds, 0.7 * (slow[d].seconds - slow[d].idle)) << "device " << d;
     }
     EXPECT_NEAR(mean_slow, 2.0, 0.06);
     EXPECT_NEAR(mean_fast, 2.0, 0.06);

@@ -44,6 +44,7 @@ double ChainRunShared::launched(int di, double work, std::chrono::steady_clock::
     std::lock_guard<std::mutex> lk(mu);
     tally[di].work += work;
     tally[di].busy += seconds;
+    tally[di].longest = std::max(tally[di].longest, seconds);
     return seconds;
 }
 

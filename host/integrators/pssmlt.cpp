@@ -117,50 +117,60 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         std::mt19937 rng(chain_rng_key(st.seed, di).k1 ^ st.seed);
         // The bootstrap in whole passes over the pixels (uniform stratified film
         // density); the first pass also measures this device's path rate.
-        // MMLT: `count` split over the depths in proportion to 1 / (d + 2), the
-        // inverse of a depth's path cost, so the cheap short depths (the light
+        // MMLT's extra bootstrap: split over the depths in proportion to 1 / (d + 2),
+        // the inverse of a depth's path cost, so the cheap short depths (the light
         // seen directly, often the brightest and rarest) get the most samples.
         std::vector<float> f;
         std::vector<unsigned> fidx;            // seed index of f[i]
         std::vector<unsigned> drawn(depths, 0);
         double sum = 0;
         auto stopping = [] { return interrupt_flag().load() || peer_stop_flag().load(); };
-        // deadline: render seconds after which the bootstrap stops drawing
-        auto add_bootstrap = [&](long long count, double deadline) {
-            std::vector<int> per(1, (int)count);
-            if (mmlt) {
+        // deadline: render seconds after which the bootstrap stops drawing. MMLT's first call
+        // (`interleaved`) draws every depth alike in launches where sample j has depth j mod depths
+        // (the kernel's depth -1): one launch for all depths instead of one each (65 launches of a
+        // few paths made a device 4x slower than its peer finish its bootstrap 0.4 s past a 3 s
+        // --time, its peer idle meanwhile); the later calls draw per depth in proportion to 1 / (d + 2).
+        auto add_bootstrap = [&](long long count, double deadline, bool interleaved) {
+            std::vector<long long> per(1, count);
+            if (mmlt && !interleaved) {
                 double wsum = 0;
                 for (int d = 0; d < depths; ++d) wsum += 1.0 / (d + 2);
                 per.resize(depths);
-                for (int d = 0; d < depths; ++d) per[d] = std::max(1, (int)std::llround(count / ((d + 2) * wsum)));
+                for (int d = 0; d < depths; ++d) per[d] = std::max(1ll, std::llround(count / ((d + 2) * wsum)));
             }
+            const long long step = mmlt && interleaved ? depths : 1;  // launches hold whole rounds of depths
+            if (mmlt && interleaved) per[0] = (count + step - 1) / step * step;
             // In launches of about 2^16 paths (whole passes where it can), so that Ctrl-C, a peer's
             // stop or the deadline ends a large bootstrap (20 M paths for --spp 1e7 at 32 x 32 took
             // 80 s in one launch).
-            const int chunk = (int)std::max<size_t>(npix, ((size_t)1 << 16) / npix * npix);
-            // Once stopped, each depth still gets one launch of at most a pass (mmlt: a depth without
-            // bootstrap samples would have no b_d, and its light would be missing from the image).
+            long long chunk = (long long)std::max<size_t>(npix, ((size_t)1 << 16) / npix * npix);
+            chunk = std::max(step, chunk / step * step);
+            // Once stopped, the first call still makes one launch (a depth without bootstrap samples
+            // would have no b_d, and its light would be missing from the image); later ones none.
             for (int d = 0; d < (int)per.size(); ++d)
-                for (int done = 0; done < per[d];) {
+                for (long long done = 0; done < per[d];) {
                     bool stop = stopping() || sh.elapsed() > deadline;
-                    if (stop && done > 0) break;
-                    int c = std::min(per[d] - done, stop ? (int)npix : chunk);
-                    unsigned first = mmlt ? drawn[d] : (unsigned)f.size();
+                    if (stop && (done > 0 || !f.empty())) break;
+                    long long cap = stop ? std::max<long long>(step, (long long)npix / step * step) : chunk;
+                    int c = (int)std::min(per[d] - done, cap);
+                    unsigned first = !mmlt ? (unsigned)f.size() : interleaved ? (unsigned)depths * drawn[0] : drawn[d];
                     auto tb = Clock::now();
-                    std::vector<float> more = cp.bootstrap(0, first, c, mmlt ? d : -1);
+                    std::vector<float> more = cp.bootstrap(0, first, c, mmlt && !interleaved ? d : -1);
                     sh.launched(di, c, tb);
                     for (size_t i = 0; i < more.size(); ++i) {
                         sum += more[i];
-                        fidx.push_back(mmlt ? (unsigned)d + (unsigned)depths * (first + (unsigned)i) : first + (unsigned)i);
+                        unsigned j = first + (unsigned)i;
+                        fidx.push_back(mmlt && !interleaved ? (unsigned)d + (unsigned)depths * j : j);
                     }
                     f.insert(f.end(), more.begin(), more.end());
-                    if (mmlt) drawn[d] += c;
+                    if (mmlt && interleaved) for (unsigned& n : drawn) n += (unsigned)(c / depths);
+                    else if (mmlt) drawn[d] += c;
                     sh.spent += c;
                     done += c;
                 }
         };
         auto t0 = Clock::now();
-        add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix), INFINITY);
+        add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix), INFINITY, true);
         double path_rate = f.size() / std::max(1e-6, since(t0));
         // Mutations this device is expected to make, then the population.
         double mutations = 0;
@@ -189,7 +199,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             // rate, which carries the first launch's cost, left a fast device 72 paths per depth).
             else deadline = sh.elapsed() + 0.25 * std::max(0.0, st.time_limit - sh.elapsed());
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
-            if (extra > 0 && !stopping()) add_bootstrap(extra, deadline);
+            if (extra > 0 && !stopping()) add_bootstrap(extra, deadline, false);
         }
         // Stopped during the bootstrap (Ctrl-C, a peer's stop): the least population, so that its
         // allocation and one launch give the image without the wait (--spp 1e7 at 32 x 32 sized

@@ -143,7 +143,8 @@ std::string RenderStats::json() const {
             const DeviceTally& d = devices[i];
             o << (i ? ", " : "") << "{\"device\": " << i << ", \"name\": \"" << d.name << "\", \"work\": " << d.work
               << ", \"share\": " << f[i].share << ", \"busy_seconds\": " << d.busy
-              << ", \"busy_fraction\": " << f[i].busy_fraction << ", \"idle_at_end_seconds\": " << f[i].idle << "}";
+              << ", \"busy_fraction\": " << f[i].busy_fraction
+              << ", \"longest_launch_seconds\": " << d.longest << ", \"idle_at_end_seconds\": " << f[i].idle << "}";
         }
         o << "]";
     }
@@ -242,6 +243,7 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
             std::lock_guard<std::mutex> lk(sh.mu);
             sh.tally[di].work += (double)n * (double)npix;
             sh.tally[di].busy += dt;
+            sh.tally[di].longest = std::max(sh.tally[di].longest, dt);
         }
         // Aim for passes of ~0.25 s so stop requests and the time limit are honoured promptly;
         // the 32-bit ray counter bounds a flush (max_pending samples per pixel).

@@ -21,6 +21,7 @@ struct DeviceTally {
     std::string name;
     double work = 0;       // pixel samples (pt, bdpt) or mutations and bootstrap paths (chains) it did
     double busy = 0;       // seconds in its launches
+    double longest = 0;    // its longest launch (seconds): how long the others may wait for it at the end
     double end = -1;       // render-clock second it finished its last launch (-1: never started)
 };
 
