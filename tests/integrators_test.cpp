@@ -19,7 +19,7 @@
 // Every estimator here rests its brightness on uniform (path-traced) samples:
 // pt's own, pssmlt's bootstrap and large steps (b), pmc's seeds. Their rare
 // paths (the caustic seen through glass, light through the door gap) make
-// them heavy-tailed: 8 runs of 256 spp mostly miss them, so the runs' spread
+// them heavy-tailed: 8 runs of 64 spp mostly miss them, so the runs' spread
 // understates the variance and their mean sits a few percent low (measured
 // on the caustic: every block of the path tracer 3-4% low with t down to -50
 // when judged by the runs' own spread, while a second 32768-spp reference
@@ -163,10 +163,13 @@ class Converges : public ::testing::TestWithParam<ConvergeCase> {};
 // probability of a path generation adapted). Power: the same runs with their
 // top-left quadrant of blocks scaled by 1 + e are judged again and the
 // smallest e of 2%, 5%, 10% that fails is printed. Not asserted: measured,
-// this test is weak (cornell bdpt rejects 2%, cornell pssmlt 10%; caustic pt
-// and mlt, door pmc and erpt reject none up to 10%: the reference's own
-// noise and the variance floor above dominate their blocks' standard
-// errors). The power of the suite's block tests is in closed_form_test.cpp
+// this test is weak: it catches gross errors on scenes with glass and a door
+// gap, not small biases. At 64 spp per run cornell pt and bdpt reject 5% and
+// every other case none up to 10%; the image means of the chain integrators
+// on the door lie up to 13% from the reference at |t| near 1 (erpt and mlt
+// have 4 uniform spp per run, mmlt 3). 256 spp per run (four times the suite
+// time: 908 s of its 2056) bought cornell bdpt 2% and pssmlt 10% and nothing
+// elsewhere. The power of the suite's block tests is in closed_form_test.cpp
 // (1-3% for every integrator).
 TEST_P(Converges, BlockByBlockToTheReference) {
     const ConvergeCase& c = GetParam();
@@ -180,7 +183,7 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     ASSERT_EQ(w, 48);
     RenderSettings st;
     st.max_depth = 8;  // the references' depth
-    st.spp = 256;
+    st.spp = 64;
     std::vector<double> ref_blocks = cells_of(ref_img, w, h, BLOCK), var_blocks = ref_variance(ref_var_img, w, h, BLOCK);
     double ref_mean = mlt_test::mean_luminance(ref_img), ref_mean_var = 0;
     for (double v : ref_variance(ref_var_img, w, h, 1)) ref_mean_var += v / ((double)w * h * w * h);

@@ -342,7 +342,9 @@ int run_bench(const BenchSettings& b) {
                 Device dev_gen(infos[di]);
                 dev_gen.program("integrators/pt.cl", program_defines(s, true) + nonce, &gen_cold);
                 std::printf("program pt.cl: cold %.2f s, from cache %.3f s%s; generic (all features) cold %.2f s\n",
-                            cold.seconds, cached.seconds, cached.from_cache ? "" : " (cache unavailable)", gen_cold.seconds);
+                            cold.seconds, cached.seconds,
+                            cached.from_cache ? "" : cached.driver_cache ? " (the driver's own cache)" : " (cache unavailable)",
+                            gen_cold.seconds);
             }
 
             const size_t nrays = 1 << 20;

@@ -142,7 +142,7 @@ Program& Device::program(const std::string& main_file, const std::string& define
     std::string mem_key = main_file + "|" + defines;
     auto it = programs_.find(mem_key);
     if (it != programs_.end()) {
-        if (stats) { stats->seconds = 0; stats->from_cache = true; stats->key = mem_key; }
+        if (stats) { *stats = BuildStats(); stats->from_cache = true; stats->key = mem_key; }
         return *it->second;
     }
     auto t0 = std::chrono::steady_clock::now();
@@ -153,7 +153,16 @@ Program& Device::program(const std::string& main_file, const std::string& define
     char hex[32];
     std::snprintf(hex, sizeof hex, "%016llx",
                   fnv1a(info_.platform_name + "|" + info_.name + "|" + info_.driver + "|" + options + "|" + src));
-    std::string cache_dir = program_cache_dir();
+    // PoCL caches built programs itself (POCL_CACHE_DIR), and asking it for a binary makes it
+    // compile every kernel of the program for any work-group size first, on top of the
+    // specialised compile at each kernel's first launch: with our cache a cold 16x16 render of
+    // the Cornell box took 22.0 s (pssmlt) and 26.6 s (mlt), without it 10.6 s and 13.2 s. So
+    // on PoCL ours is left out (MLT_OWN_CACHE=1 keeps it: the test of our cache).
+    const char* own = std::getenv("MLT_OWN_CACHE");
+    const bool force_own = own && std::string(own) == "1";
+    const bool driver_cache =
+        !force_own && info_.platform_name.find("Portable Computing Language") != std::string::npos;
+    std::string cache_dir = driver_cache ? std::string() : program_cache_dir();
     std::string cache_file = cache_dir.empty() ? "" : cache_dir + "/" + hex + ".bin";
 
     cl_program prog = nullptr;
@@ -211,7 +220,7 @@ Program& Device::program(const std::string& main_file, const std::string& define
         }
     }
     double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (stats) { stats->seconds = secs; stats->from_cache = cached; stats->key = hex; }
+    if (stats) { stats->seconds = secs; stats->from_cache = cached; stats->driver_cache = driver_cache; stats->key = hex; }
     auto& slot = programs_[mem_key];
     slot = std::make_unique<Program>(prog);
     return *slot;

@@ -29,7 +29,8 @@ std::vector<int> parse_device_list(const std::string& spec, int count);
 
 struct BuildStats {
     double seconds = 0;
-    bool from_cache = false;
+    bool from_cache = false;     // loaded from our program cache (MLT_CACHE_DIR)
+    bool driver_cache = false;   // the driver keeps its own (PoCL): ours is not used
     std::string key;
 };
 
