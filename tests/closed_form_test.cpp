@@ -11,7 +11,19 @@
 //    clamp((cos - cos_outer) / (cos_inner - cos_outer), 0, 1)^2, whose edge
 //    crosses the image;
 //  - the point light again, seen by an orthographic camera (no light tracing
-//    there: bdpt's and mlt's remaining strategies must still weigh to 1).
+//    there: bdpt's and mlt's remaining strategies must still weigh to 1);
+//  - a square area light (one-sided, facing the plane) seen through a clear
+//    glass slab between it and the plane (`slab`): a slab of parallel faces
+//    keeps a ray's direction and shifts it sideways, so the plane's irradiance
+//    is E(p) = Int_light L_e T(theta)^2 cos(theta) dw, T = 1 - F the glass's
+//    Schlick transmittance at each face (the air-side cosine at both: the
+//    radiance scale eta^2 of entering cancels leaving's 1/eta^2) and dw the
+//    solid angle of the light point as seen through the slab: for the light
+//    point at horizontal distance rho, theta solves
+//    rho = H tan(theta) + t tan(theta_t) (H the air above p, t the slab,
+//    sin(theta_t) = sin(theta) / eta) and dw = sin(theta) / (rho rho'(theta)) dA.
+//    Max depth 4 keeps the one path E D S S L: a reflection inside the slab or
+//    off its underside and back to the plane adds two vertices or more.
 // A pixel's answer is the mean of L over its box (16 x 16 points of the
 // midpoint rule: the radiance is smooth, the rule's error is below 1e-5 of a
 // block's value, far below the runs' standard error).
@@ -28,9 +40,12 @@
 // = 5% must fail for every integrator and case, and the smallest e of 1%, 2%,
 // 3%, 5% that fails is printed.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "block_stats.h"
 #include "common.h"
@@ -49,14 +64,19 @@ const double INTENSITY = 2.0;
 // The mirror case: a floor y = 0 (z in [-3, 20]) before a perfect mirror z = -3
 // (metal, base colour 1: Schlick's F = 1 at every angle), the light at MLIGHT.
 const double MLIGHT[3] = {0.3, 1.2, -1.0};
+// The slab case: the plane z = -2 seen from the origin looking down -z, a glass slab of ior 1.5
+// filling z in [SLAB_LO, SLAB_HI] (40 x 40, so no light path passes beside it) and above it a
+// one-sided square light of side SLAB_SIDE at z = SLAB_LIGHT_Z facing the plane, radiance SLAB_LE
+// (large: the path tracers find it by BSDF sampling alone, through the glass).
+const double SLAB_LO = 0.5, SLAB_HI = 0.7, SLAB_LIGHT_Z = 1.5, SLAB_LE = 2.0, SLAB_IOR = 1.5, SLAB_SIDE = 4.0;
 // The directional case: E = 1.5 along -z turned 30 degrees about +x: d = (0, sin 30, -cos 30).
 const double SUN_E = 1.5, SUN_TURN = 30.0 * M_PI / 180.0;
 
-enum Light { POINT, SPOT, SUN };
+enum Light { POINT, SPOT, SUN, AREA };
 struct ClosedCase {
     const char* name;
     Light light;
-    bool ortho, mirror;
+    bool ortho, mirror, slab;
 };
 void PrintTo(const ClosedCase& c, std::ostream* os) { *os << c.name; }
 
@@ -77,6 +97,24 @@ MiniGltf closed_scene(const ClosedCase& c) {
         return g;
     }
     g.add_quad({-4, -4, -2}, {4, -4, -2}, {4, 4, -2}, {-4, 4, -2}, {0, 0, 1}, white);
+    if (c.slab) {
+        int glass = g.add_material_json(
+            "{\"pbrMetallicRoughness\":{\"baseColorFactor\":[1,1,1,1],\"metallicFactor\":0,\"roughnessFactor\":0},"
+            "\"extensions\":{\"KHR_materials_transmission\":{\"transmissionFactor\":1},\"KHR_materials_ior\":{\"ior\":1.5},"
+            "\"KHR_materials_volume\":{\"thicknessFactor\":0.2}}}");
+        const float lo = (float)SLAB_LO, hi = (float)SLAB_HI, w = 20, z = (float)SLAB_LIGHT_Z;
+        g.add_quad({-w, -w, lo}, {-w, w, lo}, {w, w, lo}, {w, -w, lo}, {0, 0, -1}, glass);
+        g.add_quad({-w, -w, hi}, {w, -w, hi}, {w, w, hi}, {-w, w, hi}, {0, 0, 1}, glass);
+        g.add_quad({w, -w, lo}, {w, w, lo}, {w, w, hi}, {w, -w, hi}, {1, 0, 0}, glass);
+        g.add_quad({-w, -w, lo}, {-w, -w, hi}, {-w, w, hi}, {-w, w, lo}, {-1, 0, 0}, glass);
+        g.add_quad({-w, w, lo}, {-w, w, hi}, {w, w, hi}, {w, w, lo}, {0, 1, 0}, glass);
+        g.add_quad({-w, -w, lo}, {w, -w, lo}, {w, -w, hi}, {-w, -w, hi}, {0, -1, 0}, glass);
+        int light = g.add_material("[0,0,0,1]", "0", "1", "[1,1,1]", SLAB_LE);
+        const float a = (float)(0.5 * SLAB_SIDE);
+        g.add_quad({-a, -a, z}, {-a, a, z}, {a, a, z}, {a, -a, z}, {0, 0, -1}, light);
+        g.set_camera({0, 0, 0}, 0.9f);
+        return g;
+    }
     if (c.ortho) g.set_orthographic({0, 0, 0}, 1.0f);
     else g.set_camera({0, 0, 0}, 0.9f);
     MiniGltf::V3 q = {(float)LIGHT[0], (float)LIGHT[1], (float)LIGHT[2]};
@@ -111,6 +149,49 @@ double lit(const ClosedCase& c, const double p[3], const double n[3], const doub
     return L;
 }
 
+// Irradiance at p (on the plane z = -2) from the light through the slab: the
+// midpoint rule over the light (24 x 24 points; the integrand is smooth there).
+// theta by Newton's method on the monotone rho(theta) (the same function for
+// every p on the plane), started from a table of it.
+double slab_irradiance(const double p[3]) {
+    const int n = 24;
+    const double H = (SLAB_LO - p[2]) + (SLAB_LIGHT_Z - SLAB_HI), t = SLAB_HI - SLAB_LO, eta = SLAB_IOR;
+    const double f0 = ((eta - 1) / (eta + 1)) * ((eta - 1) / (eta + 1));
+    auto rho_of = [&](double th, double* drho) {
+        double st = std::sin(th) / eta, ct = std::sqrt(1 - st * st), c = std::cos(th);
+        *drho = H / (c * c) + t * c / (eta * ct * ct * ct);
+        return H * std::tan(th) + t * st / ct;
+    };
+    // theta at rho = k * STEP by bisection, once
+    static const double STEP = 0.01;
+    static std::vector<double> table;
+    if (table.empty())
+        for (int k = 0; k <= 2000; ++k) {
+            double lo = 0, hi = 0.5 * M_PI - 1e-9, d;
+            for (int it = 0; it < 60; ++it) {
+                double mid = 0.5 * (lo + hi);
+                (rho_of(mid, &d) < k * STEP ? lo : hi) = mid;
+            }
+            table.push_back(0.5 * (lo + hi));
+        }
+    double sum = 0;
+    for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+            double lx = SLAB_SIDE * ((i + 0.5) / n - 0.5), ly = SLAB_SIDE * ((j + 0.5) / n - 0.5);
+            double rho = std::hypot(lx - p[0], ly - p[1]), rp = 0;
+            double u = std::min(rho / STEP, (double)table.size() - 1.001);
+            int k = (int)u;
+            double th = table[k] + (u - k) * (table[k + 1] - table[k]);
+            for (int it = 0; it < 3; ++it) th -= (rho_of(th, &rp) - rho) / rp;
+            rho_of(th, &rp);
+            // dw / dA = sin(theta) / (rho rho'); at rho -> 0 its limit 1 / rho'(0)^2
+            double jac = rho > 1e-9 ? std::sin(th) / (rho * rp) : 1.0 / (rp * rp);
+            double c = 1 - std::cos(th), T = 1 - (f0 + (1 - f0) * c * c * c * c * c);
+            sum += SLAB_LE * T * T * std::cos(th) * jac * (SLAB_SIDE * SLAB_SIDE) / (n * n);
+        }
+    return sum;
+}
+
 // Radiance along the camera ray (o, d). virtual_source: the floor also lit by
 // the light's image in the mirror (paths E D S L, which only light tracing
 // samples with a point light: bdpt, mmlt, mlt; pt, pssmlt, pmc and erpt
@@ -124,6 +205,7 @@ double trace(const ClosedCase& c, float3 of, float3 df, bool virtual_source) {
         double t = (-2.0 - o[2]) / d[2];
         double p[3] = {o[0] + t * d[0], o[1] + t * d[1], -2.0}, n[3] = {0, 0, 1};
         if (c.light == SUN) return RHO / M_PI * SUN_E * std::cos(SUN_TURN);
+        if (c.slab) return RHO / M_PI * slab_irradiance(p);
         return lit(c, p, n, LIGHT);
     }
     double n[3] = {0, 1, 0}, image[3] = {MLIGHT[0], MLIGHT[1], -6.0 - MLIGHT[2]};
@@ -147,9 +229,11 @@ double trace(const ClosedCase& c, float3 of, float3 df, bool virtual_source) {
 }
 
 // The answer per pixel (grey: luminance = the value), by the midpoint rule over the pixel.
+// The slab's irradiance costs a quadrature of its own per point: the pixel's centre alone there (E is
+// smooth over a pixel: the rule's error is of order (pixel / distance)^2 / 24, 1e-5 of the value).
 std::vector<float> answer(const ClosedCase& c, const Camera& cam, bool virtual_source) {
     std::vector<float> img(3 * RES * RES);
-    const int n = 16;
+    const int n = c.slab ? 1 : 16;
     for (int py = 0; py < RES; ++py)
         for (int px = 0; px < RES; ++px) {
             double sum = 0;
@@ -210,54 +294,71 @@ Judged judge(const std::vector<std::vector<double>>& blocks, const std::vector<d
 
 bool passes(const Judged& j) { return std::fabs(j.t_mean) < 5 && j.shape.p_sum > 1e-4 && j.shape.p_max > 1e-4; }
 
-class ClosedForm : public ::testing::TestWithParam<ClosedCase> {};
+// One test per case and integrator (ctest -j balances them).
+class ClosedForm : public ::testing::TestWithParam<std::tuple<ClosedCase, const char*>> {};
 
-TEST_P(ClosedForm, EveryIntegratorBlockByBlock) {
-    const ClosedCase& c = GetParam();
+TEST_P(ClosedForm, BlockByBlock) {
+    const ClosedCase& c = std::get<0>(GetParam());
+    const char* integ = std::get<1>(GetParam());
+    std::string in = integ;
+    if (c.light == SUN && in == "mlt") GTEST_SKIP() << "mlt refuses distant lights (issue 25)";
     mlt_test::ensure_tmp_dir();
-    std::string path = mlt_test::tmp_path(std::string("closed_form_") + c.name + ".gltf");
-    std::ofstream(path) << closed_scene(c).json();
+    // other processes write the same scene at once: each its own file, renamed over the shared name
+    std::string path = mlt_test::tmp_path(std::string("closed_form_") + c.name + ".gltf"), tmp = unique_tmp(path);
+    std::ofstream(tmp) << closed_scene(c).json();
+    std::filesystem::rename(tmp, path);
     auto ls = mlt_test::load(path, RES, RES);
     ASSERT_EQ(ls.scene.camera.orthographic != 0, c.ortho);
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
-        std::string in = integ;
-        if (c.light == SUN && in == "mlt") continue;  // mlt refuses distant lights (issue 25)
-        bool light_tracing = in == "bdpt" || in == "mmlt" || in == "mlt";
-        std::vector<double> truth = block_means(answer(c, ls.scene.camera, light_tracing), RES, RES, BLOCK);
-        RenderSettings st;
-        st.integrator = integ;
-        st.max_depth = 4;  // at most two bounces exist (the mirror case)
-        st.spp = in == "pt" || in == "bdpt" ? 8 : (in == "mlt" || in == "mmlt" ? 128 : 64);
-        // mlt's and mmlt's blocks spread most (at 64 per pixel the smallest bias they rejected was 5%,
-        // the others' 1-2%): twice the budget, and mlt's chains of 32 mutations instead of 256 (they start
-        // where seeds land: more chains, less spread between runs' blocks)
-        if (in == "mlt") st.chain_length = 32;
-        std::vector<std::vector<double>> blocks;
-        for (int k = 0; k < K; ++k) {
-            st.seed = 300 + 11 * k;
-            auto img = mlt_test::render_image(ls, st);
-            ASSERT_TRUE(mlt_test::all_finite(img)) << integ;
-            blocks.push_back(block_means(img, RES, RES, BLOCK));
-        }
-        Judged j = judge(blocks, truth, 0.0);
-        double smallest = 0;
-        for (double e : {0.01, 0.02, 0.03, 0.05})
-            if (!passes(judge(blocks, truth, e))) { smallest = e; break; }
-        std::printf("[%s %s] mean t %+.2f; %d blocks: sum t^2 %.1f (p %.3g), max |t| %.2f (p %.3g); smallest quadrant "
-                    "bias rejected: %s\n",
-                    c.name, integ, j.t_mean, j.shape.blocks, j.shape.sum_t2, j.shape.p_sum, j.shape.max_t, j.shape.p_max,
-                    smallest > 0 ? (std::to_string((int)std::lround(100 * smallest)) + "%").c_str() : "none up to 5%");
-        EXPECT_LT(std::fabs(j.t_mean), 5.0) << integ << ": the image mean";
-        EXPECT_GT(j.shape.p_sum, 1e-4) << integ << ": a bias over a region of blocks";
-        EXPECT_GT(j.shape.p_max, 1e-4) << integ << ": a block far from the answer";
-        EXPECT_FALSE(passes(judge(blocks, truth, 0.05))) << integ << ": a 5% bias in one quadrant is not seen";
+    bool light_tracing = in == "bdpt" || in == "mmlt" || in == "mlt";
+    auto ta = std::chrono::steady_clock::now();
+    std::vector<double> truth = block_means(answer(c, ls.scene.camera, light_tracing), RES, RES, BLOCK);
+    double answer_secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
+    RenderSettings st;
+    st.integrator = integ;
+    // the mirror case's paths have two bounces, the slab's three (E D S S L); none has four, and the
+    // slab's next paths (a reflection inside it or off its underside and back) have five
+    st.max_depth = 4;
+    st.spp = in == "pt" || in == "bdpt" ? 8 : (in == "mlt" || in == "mmlt" ? 128 : 64);
+    // mlt's and mmlt's blocks spread most (at 64 per pixel the smallest bias they rejected was 5%,
+    // the others' 1-2%): twice the budget, and mlt's chains of 32 mutations instead of 256 (they start
+    // where seeds land: more chains, less spread between runs' blocks)
+    if (in == "mlt") st.chain_length = 32;
+    // through the slab the path tracers find the light by BSDF sampling alone: 4 times their budget
+    // (at 8 per pixel pt and bdpt rejected 5% and not 3%)
+    if (c.slab && (in == "pt" || in == "bdpt")) st.spp *= 4;
+    std::vector<std::vector<double>> blocks;
+    auto t0 = std::chrono::steady_clock::now();
+    for (int k = 0; k < K; ++k) {
+        st.seed = 300 + 11 * k;
+        auto img = mlt_test::render_image(ls, st);
+        ASSERT_TRUE(mlt_test::all_finite(img)) << integ;
+        blocks.push_back(block_means(img, RES, RES, BLOCK));
     }
+    double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    Judged j = judge(blocks, truth, 0.0);
+    double smallest = 0;
+    for (double e : {0.01, 0.02, 0.03, 0.05})
+        if (!passes(judge(blocks, truth, e))) { smallest = e; break; }
+    std::printf("[%s %s] answer %.1f s, %d runs %.1f s; mean t %+.2f; %d blocks: sum t^2 %.1f (p %.3g), max |t| %.2f (p %.3g); "
+                "smallest quadrant bias rejected: %s\n",
+                c.name, integ, answer_secs, K, secs, j.t_mean, j.shape.blocks, j.shape.sum_t2, j.shape.p_sum, j.shape.max_t, j.shape.p_max,
+                smallest > 0 ? (std::to_string((int)std::lround(100 * smallest)) + "%").c_str() : "none up to 5%");
+    EXPECT_LT(std::fabs(j.t_mean), 5.0) << integ << ": the image mean";
+    EXPECT_GT(j.shape.p_sum, 1e-4) << integ << ": a bias over a region of blocks";
+    EXPECT_GT(j.shape.p_max, 1e-4) << integ << ": a block far from the answer";
+    EXPECT_FALSE(passes(judge(blocks, truth, 0.05))) << integ << ": a 5% bias in one quadrant is not seen";
 }
 
 INSTANTIATE_TEST_SUITE_P(Plane, ClosedForm,
-                         ::testing::Values(ClosedCase{"point", POINT, false, false}, ClosedCase{"spot", SPOT, false, false},
-                                           ClosedCase{"point_ortho", POINT, true, false},
-                                           ClosedCase{"sun", SUN, false, false}, ClosedCase{"mirror", POINT, false, true}),
-                         [](const auto& info) { return std::string(info.param.name); });
+                         ::testing::Combine(::testing::Values(ClosedCase{"point", POINT, false, false, false},
+                                                              ClosedCase{"spot", SPOT, false, false, false},
+                                                              ClosedCase{"point_ortho", POINT, true, false, false},
+                                                              ClosedCase{"sun", SUN, false, false, false},
+                                                              ClosedCase{"mirror", POINT, false, true, false},
+                                                              ClosedCase{"slab", AREA, false, false, true}),
+                                            ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt")),
+                         [](const auto& info) {
+                             return std::string(std::get<0>(info.param).name) + "_" + std::get<1>(info.param);
+                         });
 
 }  // namespace
