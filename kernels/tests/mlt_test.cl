@@ -56,7 +56,7 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
         BdVertex back[MV_NA_MAX + 1];
         for (int i = 0; i < nd; ++i) back[i] = mv_unpack(xv[l + i]);
         PathView xb;
-        xb.x = yv; xb.z = back; xb.l = l; xb.na = nd; xb.m = l + na + 1; xb.K = K;
+        xb.x = yv; xb.z = back; xb.w = 0; xb.l = l; xb.na = nd; xb.m = l + na + 1; xb.K = K;
         xb.fl_l = l >= 1 ? xv[l - 1].pad0 : 0;
         xb.fl_r = m <= K ? xv[m - 1].pad0 : 0;
         PathView ys = mv_self(yv, Ky);
