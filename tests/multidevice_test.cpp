@@ -1,6 +1,7 @@
 // Several devices in one render: PoCL exposes two devices with
 // POCL_DEVICES="pthread basic"; every integrator must give the furnace answer
 // when both share the work (films and statistics merged on the host).
+#include <unistd.h>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -94,7 +95,7 @@ struct DeviceStat {
 // slower (MLT_SLOW_DEVICE); its per-device statistics and image mean.
 std::vector<DeviceStat> balance_run(const std::string& integrator, double slow, double* mean) {
     mlt_test::ensure_tmp_dir();
-    std::string tag = "balance_" + integrator + "_" + std::to_string((int)slow);
+    std::string tag = "balance_" + integrator + "_" + std::to_string((int)slow) + "_" + std::to_string(::getpid());
     std::string out = mlt_test::tmp_path(tag + ".exr"), json = mlt_test::tmp_path(tag + ".json");
     std::remove(json.c_str());
     char env[128];

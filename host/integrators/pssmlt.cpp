@@ -145,29 +145,56 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             // 80 s in one launch).
             long long chunk = (long long)std::max<size_t>(npix, ((size_t)1 << 16) / npix * npix);
             chunk = std::max(step, chunk / step * step);
+            long long extra_paths = 0;  // this call's paths and seconds (its rate)
+            double extra_seconds = 0;
+            // One launch of c samples from index `first` (MMLT: of depth d, or interleaved with d < 0).
+            auto launch = [&](unsigned first, int c, int d) {
+                auto tb = Clock::now();
+                std::vector<float> more = cp.bootstrap(0, first, c, d);
+                extra_seconds += sh.launched(di, c, tb);
+                extra_paths += c;
+                for (size_t i = 0; i < more.size(); ++i) {
+                    sum += more[i];
+                    unsigned j = first + (unsigned)i;
+                    fidx.push_back(mmlt && d >= 0 ? (unsigned)d + (unsigned)depths * j : j);
+                }
+                f.insert(f.end(), more.begin(), more.end());
+                if (mmlt && d < 0) for (unsigned& n : drawn) n = first / depths + (unsigned)(c / depths);
+                else if (mmlt) drawn[d] += c;
+                sh.spent += c;
+            };
             // Once stopped, the first call still makes one launch (a depth without bootstrap samples
-            // would have no b_d, and its light would be missing from the image); later ones none.
-            for (int d = 0; d < (int)per.size(); ++d)
+            // would have no b_d, and its light would be missing from the image).
+            bool cut = false;
+            for (int d = 0; d < (int)per.size() && !cut; ++d)
                 for (long long done = 0; done < per[d];) {
                     bool stop = stopping() || sh.elapsed() > deadline;
-                    if (stop && (done > 0 || !f.empty())) break;
+                    if (stop && (done > 0 || !f.empty())) { cut = true; break; }
                     long long cap = stop ? std::max<long long>(step, (long long)npix / step * step) : chunk;
                     int c = (int)std::min(per[d] - done, cap);
-                    unsigned first = !mmlt ? (unsigned)f.size() : interleaved ? (unsigned)depths * drawn[0] : drawn[d];
-                    auto tb = Clock::now();
-                    std::vector<float> more = cp.bootstrap(0, first, c, mmlt && !interleaved ? d : -1);
-                    sh.launched(di, c, tb);
-                    for (size_t i = 0; i < more.size(); ++i) {
-                        sum += more[i];
-                        unsigned j = first + (unsigned)i;
-                        fidx.push_back(mmlt && !interleaved ? (unsigned)d + (unsigned)depths * j : j);
-                    }
-                    f.insert(f.end(), more.begin(), more.end());
-                    if (mmlt && interleaved) for (unsigned& n : drawn) n += (unsigned)(c / depths);
-                    else if (mmlt) drawn[d] += c;
-                    sh.spent += c;
+                    if (!mmlt) launch((unsigned)f.size(), c, -1);
+                    else if (interleaved) launch((unsigned)depths * drawn[0], c, -1);
+                    else launch(drawn[d], c, d);
                     done += c;
                 }
+            // MMLT's per-depth draws cut by a stop or the deadline leave the depths after the cut with the
+            // first call's few samples each (9 at 24 x 24 and depth 64: an interrupted furnace read 6% low,
+            // a timed one on two devices 15% high, the early flushes splatting with those b_d): one
+            // interleaved launch gives every depth min(pixels, chunk / depths) more, past the most any
+            // has drawn (indices skipped are samples not used, not a bias). Cut by the deadline, the
+            // launch is also held to a tenth of the time left at this device's bootstrap rate (the full
+            // one took a device 4x slower than its peer 3.7 s, its peer idle 1.8 s at the end of a 3 s
+            // render); the chains' large steps refine the b_d from there.
+            if (cut && mmlt && !interleaved) {
+                unsigned k0 = *std::max_element(drawn.begin(), drawn.end());
+                long long q = std::max(1ll, std::min<long long>((long long)npix, chunk / depths));
+                if (!stopping() && extra_seconds > 0) {
+                    double left = std::max(0.0, st.time_limit - sh.elapsed());
+                    double rate = (double)extra_paths / extra_seconds;
+                    q = std::max(1ll, std::min(q, (long long)(rate * std::max(0.1, 0.1 * left)) / depths));
+                }
+                launch((unsigned)depths * k0, (int)(q * depths), -1);
+            }
         };
         auto t0 = Clock::now();
         add_bootstrap(whole_passes(st.bootstrap > 0 ? st.bootstrap : 1, npix), INFINITY, true);
@@ -199,7 +226,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             // rate, which carries the first launch's cost, left a fast device 72 paths per depth).
             else deadline = sh.elapsed() + 0.25 * std::max(0.0, st.time_limit - sh.elapsed());
             long long extra = want > (long long)f.size() ? whole_passes(want - (long long)f.size(), npix) : 0;
-            if (extra > 0 && !stopping()) add_bootstrap(extra, deadline, false);
+            if (extra > 0) add_bootstrap(extra, deadline, false);  // stopped: at once cut, and topped up
         }
         // Stopped during the bootstrap (Ctrl-C, a peer's stop): the least population, so that its
         // allocation and one launch give the image without the wait (--spp 1e7 at 32 x 32 sized
