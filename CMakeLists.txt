@@ -61,6 +61,13 @@ endif()
 add_executable(mlt host/app/cli.cpp)
 target_link_libraries(mlt PRIVATE mlt_lib)
 target_compile_definitions(mlt PRIVATE MLT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell.gltf")
+# mlt --version: the commit the build was configured from ("unknown" outside a git checkout)
+execute_process(COMMAND git -C "${CMAKE_SOURCE_DIR}" describe --always --dirty
+                OUTPUT_VARIABLE MLT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT MLT_VERSION)
+  set(MLT_VERSION "unknown")
+endif()
+target_compile_definitions(mlt PRIVATE MLT_VERSION="${MLT_VERSION}")
 
 enable_testing()
 add_subdirectory(tests)

@@ -145,6 +145,80 @@ TEST(Cli, UnknownOptionExits2) {
     EXPECT_NE(v.err.find("--spp"), std::string::npos) << v.err;
 }
 
+// Every kind of bad command line, one row each: exit 2, exactly one line
+// "mlt: error: ..." naming what is wrong (and, for a near miss, the nearest
+// known word), before the scene is loaded (the loader's summary line, which
+// names the triangles, is absent) and with no image written. A scene that
+// cannot be read is not here: that is bad input, exit 1 (the tests above).
+TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
+    std::string out = fresh_output("cli_table.png");
+    const std::string base = "render " + cornell() + " --width 8 --height 8 --spp 1 --quiet -o " + quote(out) + " ";
+    struct Row {
+        std::string args;
+        std::vector<std::string> names;
+    };
+    const std::vector<Row> rows = {
+        // unknown words, with the nearest known one
+        {"compre a.exr b.exr", {"unknown command 'compre'", "compare"}},
+        {"devcies", {"unknown command 'devcies'", "devices"}},
+        {base + "--spp-per-pixel 4", {"unknown option --spp-per-pixel"}},
+        {base + "--small-step 2", {"--small-step", "--small-steps"}},
+        {base + "--integrator ptt", {"--integrator 'ptt'", "did you mean pt"}},
+        // missing values
+        {base + "--spp", {"--spp needs a value"}},
+        {base + "--integrator", {"--integrator needs a value"}},
+        // numbers: not numbers, out of range (printed as people write them), fractions of whole ones
+        {base + "--time abc", {"--time 'abc'", "[0.001, 10000000]"}},
+        {base + "--time 0", {"--time '0'"}},
+        {base + "--spp 1.5", {"--spp '1.5'", "whole number"}},
+        {base + "--seed -1", {"--seed '-1'", "[0, 4294967295]"}},
+        {base + "--width 0", {"--width '0'", "[1, 16384]"}},
+        {base + "--max-depth 2.5", {"--max-depth '2.5'", "whole number"}},
+        {base + "--large-step 1.5 --integrator pssmlt", {"--large-step '1.5'", "[0, 1]"}},
+        {base + "--env-color 1,2", {"--env-color", "R,G,B"}},
+        // names
+        {base + "--filter boxx", {"--filter 'boxx'", "box or gaussian"}},
+        {base + "--tonemap foo", {"--tonemap 'foo'"}},
+        {base + "--sampler halton", {"--sampler", "halton"}},
+        {base + "--features all", {"--features"}},
+        {base + "--integrator pmc --pmc-paths bdpt", {"--pmc-paths"}},
+        // options the chosen integrator does not read
+        {base + "--integrator pt --small-steps 2,abc", {"--small-steps", "pt"}},
+        {base + "--integrator pt --chains 64", {"--chains", "pt"}},
+        {base + "--integrator mlt --bootstrap 100", {"--bootstrap", "mlt"}},
+        {base + "--integrator pssmlt --chain-length 8", {"--chain-length", "pssmlt"}},
+        {base + "--integrator erpt --perturb-share 0.5", {"--perturb-share", "erpt"}},
+        {base + "--integrator bdpt --hybrid 0.5", {"--hybrid", "bdpt"}},
+        {base + "--integrator pssmlt --sampler sobol", {"--sampler", "pssmlt"}},
+        {base + "--integrator mmlt --weight-floor 0.1", {"--weight-floor", "mmlt"}},
+        {base + "--integrator pmc --path-weight 0.5", {"--path-weight", "--pmc-paths"}},
+        // outputs that cannot be written, and a log without its reference
+        {base + "-o " + quote(mlt_test::tmp_path("no/such/dir/x.png")), {"no/such/dir", "folder"}},
+        {base + "-o " + quote(mlt_test::tmp_path("cli_table.xyz")), {".xyz", "unknown image format"}},
+        {base + "--stats /no/such/dir/s.json", {"/no/such/dir/s.json", "folder"}},
+        {base + "--log x.csv", {"--log", "--reference"}},
+        {"render " + cornell() + " a.gltf", {"more than one scene"}},
+        {"compare onlyone.exr", {"compare needs IMAGE and REFERENCE"}},
+        {"bench --seconds forever", {"--seconds 'forever'"}},
+    };
+    for (const Row& row : rows) {
+        SCOPED_TRACE(row.args);
+        Result r = run_mlt("table", row.args);
+        EXPECT_EQ(r.rc, 2) << r.err;
+        expect_one_line_error(r, {});
+        for (const auto& n : row.names) EXPECT_NE(r.err.find(n), std::string::npos) << "'" << n << "' not in: " << r.err;
+        EXPECT_EQ(r.err.find("triangles"), std::string::npos) << "failed only after loading";
+        EXPECT_FALSE(exists(out));
+    }
+}
+
+TEST(Cli, VersionNamesTheBuild) {
+    Result r = run_mlt("version", "--version");
+    EXPECT_EQ(r.rc, 0) << r.err;
+    EXPECT_EQ(r.out.rfind("mlt ", 0), 0u) << r.out;
+    EXPECT_GT(r.out.size(), 5u) << r.out;
+}
+
 TEST(Cli, BogusIntegratorFails) {
     std::string png = fresh_output("cli_bogus.png");
     Result r = run_mlt("bogus", "render " + cornell() + " --integrator bogus -o " + quote(png) + " --quiet");
@@ -288,8 +362,8 @@ TEST(Cli, SigintImageIsTheFurnaceValueForEveryIntegrator) {
 TEST(Cli, UnknownOutputExtensionIsOneLineError) {
     std::string xyz = fresh_output("cli_out.xyz");
     Result r = run_mlt("xyz", "render " + cornell() + " --width 8 --height 8 --spp 1 -o " + quote(xyz) + " --quiet");
-    EXPECT_EQ(r.rc, 1);
-    // stderr also carries the scene summary line; exactly one error line, naming the file and the format
+    EXPECT_EQ(r.rc, 2);
+    // exactly one error line, naming the file and the format
     int errors = 0;
     for (const auto& l : lines(r.err)) {
         if (l.rfind("mlt: error: ", 0) != 0) continue;
@@ -309,21 +383,21 @@ TEST(Cli, BadOutputFailsBeforeLoading) {
     std::ofstream(mlt_test::tmp_path("cli_plain_file")) << "x";
     for (const std::string& out : {mlt_test::tmp_path("no/such/dir/x.png"), mlt_test::tmp_path("cli_plain_file/x.exr")}) {
         Result r = run_mlt("badout", "render " + cornell() + " --width 8 --height 8 --spp 1 -o " + quote(out) + " --quiet");
-        EXPECT_EQ(r.rc, 1) << r.err;
+        EXPECT_EQ(r.rc, 2) << r.err;
         expect_one_line_error(r, {out, "folder"});
         EXPECT_EQ(r.err.find("triangles"), std::string::npos) << "failed only after loading:\n" << r.err;
     }
 }
 
 // pmc's path-chain options: refused with one line for another integrator,
-// without --pmc-paths, or with an unknown family (a usage error, exit 2).
+// without --pmc-paths, or with an unknown family (usage errors, exit 2).
 TEST(Cli, PmcPathOptionsAreChecked) {
     std::string out = quote(fresh_output("cli_pmcpaths.png"));
     Result r = run_mlt("pmcpaths_pt", "render " + cornell() + " --integrator pt --pmc-paths erpt -o " + out + " --quiet");
-    EXPECT_EQ(r.rc, 1);
+    EXPECT_EQ(r.rc, 2);
     expect_one_line_error(r, {"--pmc-paths", "pt"});
     Result w = run_mlt("pathweight", "render " + cornell() + " --integrator pmc --path-weight 0.5 -o " + out + " --quiet");
-    EXPECT_EQ(w.rc, 1);
+    EXPECT_EQ(w.rc, 2);
     expect_one_line_error(w, {"--path-weight", "--pmc-paths"});
     Result b = run_mlt("pmcpaths_bad", "render " + cornell() + " --integrator pmc --pmc-paths bogus -o " + out);
     EXPECT_EQ(b.rc, 2);
@@ -334,10 +408,10 @@ TEST(Cli, PmcPathOptionsAreChecked) {
 TEST(Cli, SamplerOptionIsChecked) {
     std::string out = quote(fresh_output("cli_sampler.png"));
     Result r = run_mlt("sampler_bad", "render " + cornell() + " --sampler halton -o " + out + " --quiet");
-    EXPECT_EQ(r.rc, 1);
+    EXPECT_EQ(r.rc, 2);
     expect_one_line_error(r, {"--sampler", "halton", "sobol", "independent"});
     Result c = run_mlt("sampler_chains", "render " + cornell() + " --integrator pssmlt --sampler sobol -o " + out + " --quiet");
-    EXPECT_EQ(c.rc, 1);
+    EXPECT_EQ(c.rc, 2);
     expect_one_line_error(c, {"--sampler", "pssmlt"});
     Result ok = run_mlt("sampler_ok", "render " + cornell() + " --width 16 --height 16 --spp 2 --sampler independent -o " + out +
                                           " --quiet");

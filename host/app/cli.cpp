@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -23,6 +25,9 @@
 #include "scene.h"
 #include "settings.h"
 
+#ifndef MLT_VERSION
+#define MLT_VERSION "unknown"
+#endif
 #ifndef MLT_DEFAULT_SCENE
 #define MLT_DEFAULT_SCENE "scenes/cornell.gltf"
 #endif
@@ -35,6 +40,7 @@ static_assert(kMutationsPerChain == 50000, "update --chains in kUsage");
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
     "       mlt devices                        list OpenCL devices\n"
+    "       mlt --version                      the commit this build was configured from\n"
     "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H] [--rays-only]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
     "       mlt compare IMAGE REFERENCE [--variance VAR.exr]\n"
@@ -106,19 +112,65 @@ static const char* kUsage =
     "                        it toward the family with the smaller relMSE x time [auto, from 0.5]\n"
     "Ctrl-C stops the render and still writes the image so far.\n";
 
+// A bad command line: one line, "mlt: error: ...", exit 2, before anything is loaded.
 [[noreturn]] static void usage_error(const std::string& msg) {
-    std::fprintf(stderr, "mlt: %s\n(run 'mlt --help' for usage)\n", msg.c_str());
+    std::fprintf(stderr, "mlt: error: %s (mlt --help lists the options)\n", msg.c_str());
     // Under mpirun: exit without MPI_Finalize, so the launcher ends the other
     // ranks too (they parse the same command line and stop here as well).
     std::exit(2);
 }
 
+// A number as people write it: 0.001, 1e+07, 4294967295.
+static std::string num(double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.10g", x);
+    return b;
+}
+
 static double parse_number(const std::string& opt, const char* v, double lo, double hi) {
     char* end = nullptr;
     double x = std::strtod(v, &end);
-    if (!*v || *end || !(x >= lo && x <= hi)) usage_error(opt + " '" + v + "': expected a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (!*v || *end || !(x >= lo && x <= hi))
+        usage_error(opt + " '" + v + "': expected a number in [" + num(lo) + ", " + num(hi) + "]");
     return x;
 }
+
+static long long parse_int(const std::string& opt, const char* v, double lo, double hi) {
+    char* end = nullptr;
+    double x = std::strtod(v, &end);
+    if (!*v || *end || !(x >= lo && x <= hi) || x != std::floor(x))
+        usage_error(opt + " '" + v + "': expected a whole number in [" + num(lo) + ", " + num(hi) + "]");
+    return (long long)x;
+}
+
+// Levenshtein distance, for "did you mean".
+static size_t edit_distance(const std::string& a, const std::string& b) {
+    std::vector<size_t> row(b.size() + 1);
+    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (size_t i = 1; i <= a.size(); ++i) {
+        size_t diag = row[0];
+        row[0] = i;
+        for (size_t j = 1; j <= b.size(); ++j) {
+            size_t up = row[j];
+            row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (a[i - 1] != b[j - 1])});
+            diag = up;
+        }
+    }
+    return row[b.size()];
+}
+
+// " (did you mean X?)" for the nearest of `known` within a third of the word, or "".
+static std::string nearest(const std::string& word, const std::vector<std::string>& known) {
+    std::string best;
+    size_t bd = std::max<size_t>(2, word.size() / 3) + 1;
+    for (const auto& k : known) {
+        size_t d = edit_distance(word, k);
+        if (d < bd) { bd = d; best = k; }
+    }
+    return best.empty() ? "" : " (did you mean " + best + "?)";
+}
+
+static const std::vector<std::string> kCommands = {"render", "devices", "bench", "compare", "reference"};
 
 static int cmd_devices() {
     auto devs = list_devices();
@@ -186,26 +238,104 @@ static int cmd_compare(int argc, char** argv) {
     return 0;
 }
 
+// Every option the help names (the words starting "--" in kUsage): what an unknown one is matched against.
+static std::vector<std::string> usage_options() {
+    std::vector<std::string> out;
+    const std::string u = kUsage;
+    for (size_t p = u.find("--"); p != std::string::npos; p = u.find("--", p + 2)) {
+        size_t e = p + 2;
+        while (e < u.size() && (std::isalnum((unsigned char)u[e]) || u[e] == '-')) ++e;
+        std::string o = u.substr(p, e - p);
+        if (o.size() > 2 && std::find(out.begin(), out.end(), o) == out.end()) out.push_back(o);
+    }
+    return out;
+}
+
+// Options that only some integrators read: given to another, they would be ignored silently.
+static void check_applies(const RenderSettings& st, const std::vector<std::string>& given) {
+    struct Scope {
+        const char* option;
+        std::vector<std::string> integrators;
+    };
+    static const std::vector<Scope> scopes = {
+        {"--chains", {"pssmlt", "mmlt", "pmc"}},
+        {"--bootstrap", {"pssmlt", "mmlt"}},
+        {"--no-depth-sort", {"mmlt"}},
+        {"--hybrid", {"mmlt"}},
+        {"--large-step", {"pssmlt", "mmlt", "pmc"}},
+        {"--small-steps", {"pssmlt", "mmlt", "pmc"}},
+        {"--film-steps", {"pssmlt", "mmlt", "pmc"}},
+        {"--chain-length", {"pmc", "erpt", "mlt"}},
+        {"--seeds-per-chain", {"pmc", "erpt", "mlt"}},
+        {"--energy-quantum", {"pmc", "erpt", "mlt"}},
+        {"--perturb-share", {"mlt", "pmc"}},
+        {"--weight-floor", {"pmc"}},
+        {"--jump-cap", {"pmc"}},
+        {"--adapt-rate", {"pmc", "erpt", "mlt"}},
+        {"--pmc-paths", {"pmc"}},
+        {"--path-weight", {"pmc"}},
+    };
+    for (const auto& sc : scopes) {
+        if (std::find(given.begin(), given.end(), sc.option) == given.end()) continue;
+        const auto& in = sc.integrators;
+        if (std::find(in.begin(), in.end(), st.integrator) != in.end()) continue;
+        std::string list;
+        for (size_t k = 0; k < in.size(); ++k) list += (k ? (k + 1 == in.size() ? " and " : ", ") : "") + in[k];
+        usage_error(std::string(sc.option) + " is " + (in[0][0] == 'm' ? "an " : "a ") + list + " option (got --integrator " +
+                    st.integrator + ")");
+    }
+    if (st.path_weight >= 0 && st.pmc_paths == "none") usage_error("--path-weight needs --pmc-paths erpt or mlt");
+    if (!st.sampler.empty() && st.integrator != "pt" && st.integrator != "bdpt" && !(st.integrator == "mmlt" && st.hybrid > 0))
+        usage_error("--sampler is a pt and bdpt option (got --integrator " + st.integrator + ")");
+}
+
+// What a bad value or name looks like from the command line alone, before the scene loads.
+static void check_command_line(const RenderSettings& st, const std::vector<std::string>& given) {
+    if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
+        st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")
+        usage_error("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt" +
+                    nearest(st.integrator, {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}));
+    check_applies(st, given);
+    // Names and output paths, each checked by the code that will use them (InputError: what is wrong).
+    try {
+        make_filter(st.filter);
+        check_display(st.display);
+        if (!st.sampler.empty()) sampler_mode(st.sampler);
+        check_image_format(st.output);
+        if (!st.variance_out.empty()) check_image_format(st.variance_out);
+        for (const std::string* f : {&st.stats_json, &st.log_csv}) {
+            if (f->empty()) continue;
+            std::string dir = f->find('/') == std::string::npos ? "." : f->substr(0, f->rfind('/') + 1);
+            if (::access(dir.c_str(), W_OK) != 0) throw InputError(*f + ": no folder " + dir + " to write it in");
+        }
+    } catch (const InputError& e) {
+        usage_error(e.what());
+    }
+    if (!st.log_csv.empty() && st.reference.empty()) usage_error("--log needs --reference (the error is against it)");
+}
+
 static RenderSettings parse_render(int argc, char** argv, int first) {
     RenderSettings st;
+    std::vector<std::string> given;
     for (int i = first; i < argc; ++i) {
         std::string a = argv[i];
         auto next = [&]() -> const char* {
             if (i + 1 >= argc) usage_error(a + " needs a value");
             return argv[++i];
         };
+        if (!a.empty() && a[0] == '-') given.push_back(a);
         if (a == "-o" || a == "--output") st.output = next();
         else if (a == "--integrator") st.integrator = next();
         else if (a == "--hybrid") st.hybrid = parse_number(a, next(), 0, 0.99);
-        else if (a == "--spp") st.spp = (int)parse_number(a, next(), 1, 1e8);
+        else if (a == "--spp") st.spp = (int)parse_int(a, next(), 1, 1e8);
         else if (a == "--time") st.time_limit = parse_number(a, next(), 1e-3, 1e7);
-        else if (a == "--max-depth") st.max_depth = (int)parse_number(a, next(), 0, 100000);
-        else if (a == "--rr-depth") st.rr_depth = (int)parse_number(a, next(), 0, 100000);
+        else if (a == "--max-depth") st.max_depth = (int)parse_int(a, next(), 0, 100000);
+        else if (a == "--rr-depth") st.rr_depth = (int)parse_int(a, next(), 0, 100000);
         else if (a == "--sampler") st.sampler = next();
-        else if (a == "--seed") st.seed = (uint32_t)parse_number(a, next(), 0, 4294967295.0);
+        else if (a == "--seed") st.seed = (uint32_t)parse_int(a, next(), 0, 4294967295.0);
         else if (a == "--device") st.devices = next();
-        else if (a == "--width") st.width = (int)parse_number(a, next(), 1, 16384);
-        else if (a == "--height") st.height = (int)parse_number(a, next(), 1, 16384);
+        else if (a == "--width") st.width = (int)parse_int(a, next(), 1, 16384);
+        else if (a == "--height") st.height = (int)parse_int(a, next(), 1, 16384);
         else if (a == "--camera") st.camera = next();
         else if (a == "--filter") st.filter = next();
         else if (a == "--features") {
@@ -215,13 +345,13 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--reference") st.reference = next();
         else if (a == "--log-every") st.log_every = parse_number(a, next(), 1e-3, 1e6);
         else if (a == "--log") st.log_csv = next();
-        else if (a == "--chains") st.chains = (int)parse_number(a, next(), 1, 1 << 26);
-        else if (a == "--bootstrap") st.bootstrap = (int)parse_number(a, next(), 1, 1 << 30);
+        else if (a == "--chains") st.chains = (int)parse_int(a, next(), 1, 1 << 26);
+        else if (a == "--bootstrap") st.bootstrap = (int)parse_int(a, next(), 1, 1 << 30);
         else if (a == "--large-step") st.large_step = parse_number(a, next(), 0, 1);
         else if (a == "--small-steps") st.small_steps = next();
         else if (a == "--film-steps") st.film_steps = next();
-        else if (a == "--chain-length") st.chain_length = (int)parse_number(a, next(), 1, 1 << 20);
-        else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_number(a, next(), 1, 1 << 20);
+        else if (a == "--chain-length") st.chain_length = (int)parse_int(a, next(), 1, 1 << 20);
+        else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_int(a, next(), 1, 1 << 20);
         else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);
         else if (a == "--perturb-share") st.perturb_share = parse_number(a, next(), 0, 1);
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
@@ -235,7 +365,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             st.path_weight = v == "auto" ? -1 : parse_number(a, v.c_str(), 0, 1);
         }
         else if (a == "--jump-cap") st.jump_cap = parse_number(a, next(), 0, 1e6);
-        else if (a == "--parts") st.reference_parts = (int)parse_number(a, next(), 1, 4096);
+        else if (a == "--parts") st.reference_parts = (int)parse_int(a, next(), 1, 4096);
         else if (a == "--variance") st.variance_out = next();
         else if (a == "--env") st.env.file = next();
         else if (a == "--env-color") {
@@ -258,7 +388,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--quiet") st.progress = false;
         else if (a == "--no-depth-sort") st.depth_sort = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
-        else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a);
+        else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a + nearest(a, usage_options()));
         else if (st.scene.empty()) st.scene = a;
         else usage_error("more than one scene given ('" + st.scene + "' and '" + a + "')");
     }
@@ -266,6 +396,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         st.scene = MLT_DEFAULT_SCENE;
         if (!std::ifstream(st.scene)) st.scene = "scenes/cornell.gltf";
     }
+    check_command_line(st, given);
     return st;
 }
 
@@ -277,22 +408,7 @@ struct Prepared {
 };
 
 static Prepared prepare(const RenderSettings& st) {
-    // Validate what can be checked before the long part.
-    make_filter(st.filter);
-    check_image_format(st.output);
-    check_display(st.display);
-    if ((st.pmc_paths != "none" || st.path_weight >= 0) && st.integrator != "pmc")
-        throw InputError("--pmc-paths and --path-weight are pmc options (got --integrator " + st.integrator + ")");
-    if (st.path_weight >= 0 && st.pmc_paths == "none") throw InputError("--path-weight needs --pmc-paths erpt or mlt");
-    if (st.hybrid > 0 && st.integrator != "mmlt") throw InputError("--hybrid is an mmlt option (got --integrator " + st.integrator + ")");
-    if (!st.sampler.empty()) {
-        sampler_mode(st.sampler);
-        if (st.integrator != "pt" && st.integrator != "bdpt" && !(st.integrator == "mmlt" && st.hybrid > 0))
-            throw InputError("--sampler is a pt and bdpt option (got --integrator " + st.integrator + ")");
-    }
-    if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
-        st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")
-        throw InputError("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt");
+    // The command line was checked when parsed (check_command_line): what is left needs the scene.
     LoadOptions lo;
     lo.camera_name = st.camera;
     lo.width = st.width;
@@ -446,7 +562,7 @@ static int run(int argc, char** argv) {
     try {
         std::string cmd = argc > 1 ? argv[1] : "render";
         // Under mpirun only `render` is shared; the other commands run on rank 0 alone.
-        const bool other = cmd == "devices" || cmd == "compare" || cmd == "bench" || cmd == "reference" || cmd == "-h" ||
+        const bool other = cmd == "devices" || cmd == "compare" || cmd == "bench" || cmd == "reference" || cmd == "-h" || cmd == "--version" ||
                            cmd == "--help";
         if (other && Cluster::instance().rank() != 0) return 0;
         if (cmd == "devices") return cmd_devices();
@@ -454,7 +570,11 @@ static int run(int argc, char** argv) {
         if (cmd == "bench") return cmd_bench(argc, argv);
         if (cmd == "reference") return cmd_reference(parse_render(argc, argv, 2));
         if (cmd == "-h" || cmd == "--help") { std::fputs(kUsage, stdout); return 0; }
+        if (cmd == "--version") { std::printf("mlt %s\n", MLT_VERSION); return 0; }
         if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
+        // A word that is no file and has no extension or folder is a mistyped command, not a scene.
+        if (!cmd.empty() && cmd[0] != '-' && cmd.find_first_of("./") == std::string::npos && ::access(cmd.c_str(), F_OK) != 0)
+            usage_error("unknown command '" + cmd + "'" + nearest(cmd, kCommands));
         return cmd_render(parse_render(argc, argv, 1));
     } catch (const InputError& e) {
         report("error", e.what());
