@@ -146,8 +146,9 @@ TEST(Stress, LongestRejectionRunIsReportedAndBoundedForPmc) {
         std::string json = mlt_test::tmp_path(std::string("stuck_") + integ + ".json");
         int rc = 0;
         std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("door.gltf") +
-                                                " --width 32 --height 32 --spp 256 --quiet --chain-length 24 --integrator " +
-                                                integ + " --stats " + json + " -o " + mlt_test::tmp_path("stuck.exr"),
+                                                " --width 32 --height 32 --spp 256 --quiet --integrator " + integ +
+                                                (std::string(integ) == "pmc" ? " --chain-length 24" : "") + " --stats " +
+                                                json + " -o " + mlt_test::tmp_path("stuck.exr"),
                                             &rc);
         ASSERT_EQ(rc, 0) << out;
         std::ifstream f(json);
