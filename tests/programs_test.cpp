@@ -29,10 +29,23 @@ TEST(Programs, EveryVariantBuilds) {
 TEST(Programs, OwnCacheLoadsWhatAnotherDeviceBuilt) {
     std::string dir = mlt_test::tmp_path("own_cache_" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
-    const char* old_dir = std::getenv("MLT_CACHE_DIR");
-    std::string saved = old_dir ? old_dir : "";
-    setenv("MLT_CACHE_DIR", dir.c_str(), 1);
-    setenv("MLT_OWN_CACHE", "1", 1);
+    // set for this test, put back however it ends (the suite's other tests share the process)
+    struct EnvGuard {
+        std::string saved;
+        bool had;
+        EnvGuard(const std::string& dir) {
+            const char* d = std::getenv("MLT_CACHE_DIR");
+            had = d != nullptr;
+            saved = had ? d : "";
+            setenv("MLT_CACHE_DIR", dir.c_str(), 1);
+            setenv("MLT_OWN_CACHE", "1", 1);
+        }
+        ~EnvGuard() {
+            unsetenv("MLT_OWN_CACHE");
+            if (had) setenv("MLT_CACHE_DIR", saved.c_str(), 1);
+            else unsetenv("MLT_CACHE_DIR");
+        }
+    } guard(dir);
     auto info = mlt::list_devices().at(0);
     auto build = [&] {
         Device d(info);
@@ -49,9 +62,6 @@ TEST(Programs, OwnCacheLoadsWhatAnotherDeviceBuilt) {
     BuildStats third;
     EXPECT_NO_THROW(third = build());
     EXPECT_FALSE(third.from_cache) << "a corrupt cache file was taken as a program";
-    unsetenv("MLT_OWN_CACHE");
-    if (old_dir) setenv("MLT_CACHE_DIR", saved.c_str(), 1);
-    else unsetenv("MLT_CACHE_DIR");
     std::filesystem::remove_all(dir);
 }
 
