@@ -235,6 +235,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         if (ptot) lens_w = ptot->lens_f.start, angle_w = ptot->angle_f.start;
         EnergyGeneration pg;
         bool cut = false;
+        int k_max = L;  // mutations per chain in one launch (halved while launches are long)
         for (unsigned g = 0; !cut; ++g) {
             if (g > 0 && sh.out_of_time(st)) break;  // at least one generation
             // The generation's family, drawn before it runs: the path chains with probability wp, else the
@@ -264,13 +265,17 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                 // Random order: a generation cut short is then an unbiased fraction of it.
                 std::shuffle(list.begin(), list.end(), rng);
                 cp.set_mixture(mix);
+                // Out of time after the seeds (a later generation): cut before any mutation, the generation
+                // then weighs 0 (frac 0). Waiting for a launch of mutations made a device 4x slower than its
+                // peer run 1.6 s past a 3 s --time, its peer idle meanwhile.
+                if (g > 0 && sh.out_of_time(st)) cut = true;
                 for (size_t b0 = 0; b0 < list.size() && !cut; b0 += n) {
                     std::vector<unsigned> batch(list.begin() + b0, list.begin() + std::min(list.size(), b0 + n));
                     int m = (int)batch.size();
                     cp.seed(batch, g);
                     for (int l = 0; l < L && !cut;) {
                         // A sample budget is honoured to the step (--spp cuts mid-generation).
-                        int k = L - l;
+                        int k = std::min(L - l, k_max);
                         if (sh.budget) {
                             unsigned long long left = sh.budget > sh.spent.load() ? sh.budget - sh.spent.load() : 0;
                             k = (int)std::clamp<unsigned long long>((left + m - 1) / m, 1, (unsigned long long)k);
@@ -278,7 +283,11 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                         auto tr = std::chrono::steady_clock::now();
                         cp.run(m, k, (float)(ed / L));
                         dev.finish();
-                        seconds += sh.launched(di, (double)m * k, tr);
+                        double dt = sh.launched(di, (double)m * k, tr);
+                        seconds += dt;
+                        // launches of ~0.05-0.3 s, so a stop (time, Ctrl-C) is honoured within one of them
+                        if (dt > 0.3 && k_max > 1) k_max /= 2;
+                        else if (dt < 0.05 && k_max < L) k_max *= 2;
                         l += k;
                         steps_done += (unsigned long long)m * k;
                         sh.spent += (unsigned long long)m * k;
