@@ -291,10 +291,10 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
 
 // What a bad value or name looks like from the command line alone, before the scene loads.
 static void check_command_line(const RenderSettings& st, const std::vector<std::string>& given) {
-    if (st.integrator != "pt" && st.integrator != "bdpt" && st.integrator != "pssmlt" && st.integrator != "mmlt" &&
-        st.integrator != "pmc" && st.integrator != "erpt" && st.integrator != "mlt")
+    static const std::vector<std::string> integrators = {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"};
+    if (std::find(integrators.begin(), integrators.end(), st.integrator) == integrators.end())
         usage_error("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt" +
-                    nearest(st.integrator, {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}));
+                    nearest(st.integrator, integrators));
     check_applies(st, given);
     // Names and output paths, each checked by the code that will use them (InputError: what is wrong).
     try {
@@ -303,11 +303,8 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
         if (!st.sampler.empty()) sampler_mode(st.sampler);
         check_image_format(st.output);
         if (!st.variance_out.empty()) check_image_format(st.variance_out);
-        for (const std::string* f : {&st.stats_json, &st.log_csv}) {
-            if (f->empty()) continue;
-            std::string dir = f->find('/') == std::string::npos ? "." : f->substr(0, f->rfind('/') + 1);
-            if (::access(dir.c_str(), W_OK) != 0) throw InputError(*f + ": no folder " + dir + " to write it in");
-        }
+        for (const std::string* f : {&st.stats_json, &st.log_csv})
+            if (!f->empty()) check_output_folder(*f);
     } catch (const InputError& e) {
         usage_error(e.what());
     }

@@ -67,6 +67,10 @@ void check_image_format(const std::string& path) {
     // The writer and the folder are checked too, so a render is never lost at the end.
     if (ext != "pfm" && !OIIO::ImageOutput::create(path))
         throw InputError(path + ": this OpenImageIO build has no writer for '." + ext + "'");
+    check_output_folder(path);
+}
+
+void check_output_folder(const std::string& path) {
     auto slash = path.rfind('/');
     std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
     struct stat st {};

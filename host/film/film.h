@@ -42,6 +42,8 @@ void write_image(const std::string& path, int width, int height, const std::vect
                  const DisplayTransform& dt = DisplayTransform());
 // Throws InputError unless `path` names a format write_image supports.
 void check_image_format(const std::string& path);
+// Throws InputError unless the folder `path` would be written in exists and is writable.
+void check_output_folder(const std::string& path);
 // Reads an image as linear rgb (for references). Throws InputError.
 std::vector<float> read_image(const std::string& path, int* width, int* height);
 

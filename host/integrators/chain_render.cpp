@@ -42,9 +42,7 @@ double ChainRunShared::launched(int di, double work, std::chrono::steady_clock::
     double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     seconds += throttle_device(di, seconds);
     std::lock_guard<std::mutex> lk(mu);
-    tally[di].work += work;
-    tally[di].busy += seconds;
-    tally[di].longest = std::max(tally[di].longest, seconds);
+    tally[di].add_launch(work, seconds);
     return seconds;
 }
 

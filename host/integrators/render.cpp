@@ -241,9 +241,7 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
         pending += n;
         {
             std::lock_guard<std::mutex> lk(sh.mu);
-            sh.tally[di].work += (double)n * (double)npix;
-            sh.tally[di].busy += dt;
-            sh.tally[di].longest = std::max(sh.tally[di].longest, dt);
+            sh.tally[di].add_launch((double)n * (double)npix, dt);
         }
         // Aim for passes of ~0.25 s so stop requests and the time limit are honoured promptly;
         // the 32-bit ray counter bounds a flush (max_pending samples per pixel).

@@ -23,6 +23,12 @@ struct DeviceTally {
     double busy = 0;       // seconds in its launches
     double longest = 0;    // its longest launch (seconds): how long the others may wait for it at the end
     double end = -1;       // render-clock second it finished its last launch (-1: never started)
+    // One launch of `w` work that took `seconds` (under the caller's lock).
+    void add_launch(double w, double seconds) {
+        work += w;
+        busy += seconds;
+        longest = longest > seconds ? longest : seconds;
+    }
 };
 
 // Injected slowness for the balance tests: MLT_SLOW_DEVICE="INDEX:FACTOR"
