@@ -55,6 +55,7 @@ std::vector<DeviceInfo> list_devices() {
             CL_CHECK(clGetDeviceInfo(d, CL_DEVICE_MAX_MEM_ALLOC_SIZE, sizeof di.max_alloc, &di.max_alloc, nullptr));
             CL_CHECK(clGetDeviceInfo(d, CL_DEVICE_MAX_COMPUTE_UNITS, sizeof di.compute_units, &di.compute_units, nullptr));
             CL_CHECK(clGetDeviceInfo(d, CL_DEVICE_MAX_WORK_GROUP_SIZE, sizeof di.max_work_group, &di.max_work_group, nullptr));
+            CL_CHECK(clGetDeviceInfo(d, CL_DEVICE_LOCAL_MEM_SIZE, sizeof di.local_mem, &di.local_mem, nullptr));
             out.push_back(di);
         }
     }

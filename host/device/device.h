@@ -18,7 +18,7 @@ struct DeviceInfo {
     cl_device_id id = nullptr;
     std::string name, platform_name, version, driver;
     cl_device_type type = 0;
-    cl_ulong global_mem = 0, max_alloc = 0;
+    cl_ulong global_mem = 0, max_alloc = 0, local_mem = 0;
     cl_uint compute_units = 0;
     size_t max_work_group = 0;
 };
@@ -113,5 +113,9 @@ void set_arg(cl_kernel k, cl_uint i, const T& v) {
     CL_CHECK(clSetKernelArg(k, i, sizeof(T), &v));
 }
 inline void set_arg(cl_kernel k, cl_uint i, const Buffer& b) { CL_CHECK(clSetKernelArg(k, i, sizeof(cl_mem), b.ptr())); }
+// A __local pointer argument of `bytes` bytes per work-group (at least 4: zero is refused).
+inline void set_local_arg(cl_kernel k, cl_uint i, size_t bytes) {
+    CL_CHECK(clSetKernelArg(k, i, bytes < 4 ? 4 : bytes, nullptr));
+}
 
 }  // namespace mlt

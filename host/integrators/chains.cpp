@@ -133,7 +133,7 @@ static int path_dims(int max_depth) { return CAMERA_DIMS + PATH_DIMS * std::max(
 
 static std::string chain_defines(const Scene& scene, const RenderSettings& st) {
     std::string d = program_defines(scene, st.features == "generic");
-    if (st.integrator == "mmlt") d += " -DMMLT -DMMLT_DEPTHS=" + std::to_string(std::max(0, st.max_depth) + 1);
+    if (st.integrator == "mmlt") d += " -DMMLT";
     if (st.integrator == "mmlt" && st.path_class) d += " -DPATH_CLASS=" + std::to_string(st.path_class);
     return d;
 }
@@ -300,6 +300,11 @@ void ChainPipeline::run(int n, int steps, float scale) {
         set_arg(k, i++, depth_weight_);
         set_arg(k, i++, depth_f_);
         set_arg(k, i++, depth_n_);
+        // The work-group's depth sums in local memory when a quarter of it holds them (chains.cl).
+        int nloc = (uint64_t)depths_ * 8 <= dev_.info().local_mem / 4 ? depths_ : 0;
+        set_local_arg(k, i++, (size_t)nloc * sizeof(float));
+        set_local_arg(k, i++, (size_t)nloc * sizeof(cl_uint));
+        set_arg(k, i++, (cl_int)nloc);
     }
     dev_.run(k, n);
 }

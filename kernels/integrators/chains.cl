@@ -10,10 +10,14 @@
 #include "splat.cl"
 
 #ifdef MMLT
-/* MMLT (MMLT_DEPTHS = max depth + 1): chains splat with their depth's weight
- * b_d / (chains at depth d), and every large step's F adds to its depth's
- * estimate of b_d (depth_f, depth_n; a large step is a uniform sample). */
-#define CHAIN_EXTRA_PARAMS , const __global float *depth_weight, __global float *depth_f, __global uint *depth_n
+/* MMLT: chains splat with their depth's weight b_d / (chains at depth d), and
+ * every large step's F adds to its depth's estimate of b_d (depth_f, depth_n;
+ * a large step is a uniform sample). The max depth + 1 depths are a run-time
+ * count, so one program serves every --max-depth: a work-group sums into
+ * local arrays the host sizes (nloc = depths), or, where they would not fit
+ * the device's local memory (nloc = 0), straight into the global sums. */
+#define CHAIN_EXTRA_PARAMS , const __global float *depth_weight, __global float *depth_f, __global uint *depth_n, \
+    __local float *lf, __local uint *ln, int nloc
 #else
 #define CHAIN_EXTRA_PARAMS
 #endif
@@ -26,9 +30,7 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
     int i = get_global_id(0);
     local_stats_clear(&ls);
 #ifdef MMLT
-    __local float lf[MMLT_DEPTHS];
-    __local uint ln[MMLT_DEPTHS];
-    for (int d = get_local_id(0); d < MMLT_DEPTHS; d += (int)get_local_size(0)) { lf[d] = 0.0f; ln[d] = 0u; }
+    for (int d = get_local_id(0); d < nloc; d += (int)get_local_size(0)) { lf[d] = 0.0f; ln[d] = 0u; }
 #endif
     barrier(CLK_LOCAL_MEM_FENCE);
     uint rays = 0;
@@ -46,8 +48,14 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
 #ifdef MMLT
             if (st.kind == KIND_LARGE) {
                 float fp = p.contrib.w;
-                if (fp > 0.0f && isfinite(fp)) local_add_float(&lf[st.depth], fp);
-                atomic_inc(&ln[st.depth]);
+                int ok = fp > 0.0f && isfinite(fp);
+                if (nloc > 0) {
+                    if (ok) local_add_float(&lf[st.depth], fp);
+                    atomic_inc(&ln[st.depth]);
+                } else {
+                    if (ok) atomic_add_float(&depth_f[st.depth], fp);
+                    atomic_inc(&depth_n[st.depth]);
+                }
             }
 #endif
             SplatRecord rp, rc;
@@ -60,7 +68,7 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
     barrier(CLK_LOCAL_MEM_FENCE);
     local_stats_flush(&ls, stats);
 #ifdef MMLT
-    for (int d = get_local_id(0); d < MMLT_DEPTHS; d += (int)get_local_size(0)) {
+    for (int d = get_local_id(0); d < nloc; d += (int)get_local_size(0)) {
         if (ln[d]) atomic_add(&depth_n[d], ln[d]);
         if (lf[d] > 0.0f) atomic_add_float(&depth_f[d], lf[d]);
     }
