@@ -2,8 +2,8 @@ file(GLOB MLT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(mlt_tests ${MLT_TEST_SOURCES})
 target_link_libraries(mlt_tests PRIVATE mlt_lib GTest::gtest_main)
 target_compile_definitions(mlt_tests PRIVATE MLT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" MLT_BINARY_DIR="${CMAKE_BINARY_DIR}")
-# ctest entries: a plain suite per process, each case of a parameterised suite
-# its own (tests/group_tests.cmake says why), listed after each build. Kernel
+# ctest entries: a plain suite per process, the cases of a parameterised suite
+# three to a process (tests/group_tests.cmake says why), listed after each build. Kernel
 # programs are cached on disk in the build folder (PoCL's cache), so tests in
 # separate processes share compiled programs.
 set(MLT_TEST_ENTRIES ${CMAKE_CURRENT_BINARY_DIR}/mlt_tests_entries.cmake)
