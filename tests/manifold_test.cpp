@@ -87,6 +87,7 @@ int mf_trace_host(const MfScene* s, float3 o, float3 d, const MfVertex* from, Mf
     v.ior = hit->ior;
     v.refract = hit->refract;
     v.id = hit->id;
+    v.prim = (int)(hit - s->prims->data());
     *out = v;
     return 1;
 }

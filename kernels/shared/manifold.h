@@ -43,6 +43,7 @@ typedef struct MfVertex {
     float ior;             /* index of refraction on -ng's side (the outside's is 1) */
     int refract;           /* the chain passes through here (else it reflects) */
     int id;                /* the surface it lies on (a walk keeps each vertex on its own) */
+    int prim;              /* the primitive (triangle) under it: a walk may cross to a neighbour */
 } MfVertex;
 
 /* 2x2 matrices as float4 (x y; z w). */
