@@ -188,6 +188,8 @@ TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
         {base + "--integrator mlt --bootstrap 100", {"--bootstrap", "mlt"}},
         {base + "--integrator pssmlt --chain-length 8", {"--chain-length", "pssmlt"}},
         {base + "--integrator erpt --perturb-share 0.5", {"--perturb-share", "erpt"}},
+        {base + "--integrator bdpt --manifold on", {"--manifold", "bdpt"}},
+        {base + "--integrator mlt --manifold yes", {"--manifold", "yes"}},
         {base + "--integrator bdpt --hybrid 0.5", {"--hybrid", "bdpt"}},
         {base + "--integrator pssmlt --sampler sobol", {"--sampler", "pssmlt"}},
         {base + "--integrator mmlt --weight-floor 0.1", {"--weight-floor", "mmlt"}},

@@ -301,6 +301,10 @@ TEST_P(ClosedForm, BlockByBlock) {
     const ClosedCase& c = std::get<0>(GetParam());
     const char* integ = std::get<1>(GetParam());
     std::string in = integ;
+    // "mlt+manifold": mlt with the manifold perturbation (mlt_manifold.h, --manifold all) in place of
+    // the caustic one (E D S S L here)
+    const bool manifold = in == "mlt+manifold";
+    if (manifold) in = "mlt";
     if (c.light == SUN && in == "mlt") GTEST_SKIP() << "mlt refuses distant lights (issue 25)";
     mlt_test::ensure_tmp_dir();
     // other processes write the same scene at once: each its own file, renamed over the shared name
@@ -314,7 +318,8 @@ TEST_P(ClosedForm, BlockByBlock) {
     std::vector<double> truth = block_means(answer(c, ls.scene.camera, light_tracing), RES, RES, BLOCK);
     double answer_secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - ta).count();
     RenderSettings st;
-    st.integrator = integ;
+    st.integrator = in;
+    st.manifold = manifold ? 2 : 0;
     // the mirror case's paths have two bounces, the slab's three (E D S S L); none has four, and the
     // slab's next paths (a reflection inside it or off its underside and back) have five
     st.max_depth = 4;
@@ -360,5 +365,12 @@ INSTANTIATE_TEST_SUITE_P(Plane, ClosedForm,
                          [](const auto& info) {
                              return std::string(std::get<0>(info.param).name) + "_" + std::get<1>(info.param);
                          });
+
+// The manifold perturbation where it works: the plane lit through the slab (E D S S L, an area light;
+// the mirror's light is a point, which no perturbation of mlt reconnects through a mirror).
+INSTANTIATE_TEST_SUITE_P(Manifold, ClosedForm,
+                         ::testing::Combine(::testing::Values(ClosedCase{"slab", AREA, false, false, true}),
+                                            ::testing::Values("mlt+manifold")),
+                         [](const auto& info) { return std::string(std::get<0>(info.param).name) + "_mlt_manifold"; });
 
 }  // namespace

@@ -100,6 +100,10 @@ static const char* kUsage =
     "  --chain-length L      pmc, erpt, mlt: mutations per chain [pmc 256, erpt 64, mlt 256]\n"
     "  --seeds-per-chain S   pmc, erpt, mlt: seed paths per generation per chain started [pmc 256, erpt 4, mlt 16]\n"
     "  --energy-quantum E    pmc, erpt, mlt: energy per chain e_d [0: total seed energy / chains per generation]\n"
+    "  --manifold MODE       mlt (and pmc's mlt chains): manifold perturbations (walks on the specular manifold,\n"
+    "                        Jakob and Marschner 2012): on, for caustics seen through glass or in mirrors\n"
+    "                        (E S+ D S+ L) instead of the multi-chain perturbation; all, also for caustics seen\n"
+    "                        directly (E D S+ L) instead of the caustic perturbation; off [off]\n"
     "  --perturb-share P     mlt: probability of a perturbation (lens, caustic or multi-chain) for a path one can\n"
     "                        move, else a bidirectional mutation; 0: bidirectional alone, 1: perturbations alone [0.5]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
@@ -269,6 +273,7 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
         {"--seeds-per-chain", {"pmc", "erpt", "mlt"}},
         {"--energy-quantum", {"pmc", "erpt", "mlt"}},
         {"--perturb-share", {"mlt", "pmc"}},
+        {"--manifold", {"mlt", "pmc"}},
         {"--weight-floor", {"pmc"}},
         {"--jump-cap", {"pmc"}},
         {"--adapt-rate", {"pmc", "erpt", "mlt"}},
@@ -351,6 +356,11 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--seeds-per-chain") st.seeds_per_chain = (int)parse_int(a, next(), 1, 1 << 20);
         else if (a == "--energy-quantum") st.energy_quantum = parse_number(a, next(), 0, 1e30);
         else if (a == "--perturb-share") st.perturb_share = parse_number(a, next(), 0, 1);
+        else if (a == "--manifold") {
+            std::string v = next();
+            if (v != "on" && v != "off" && v != "all") usage_error("--manifold expects off, on or all (got '" + v + "')");
+            st.manifold = v == "all" ? 2 : (v == "on" ? 1 : 0);
+        }
         else if (a == "--weight-floor") st.weight_floor = parse_number(a, next(), 0, 0.124);
         else if (a == "--adapt-rate") st.adapt_rate = parse_number(a, next(), 0, 1);
         else if (a == "--pmc-paths") {

@@ -41,7 +41,7 @@ struct EnergyChains {
     size_t default_spc;
     bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
     size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
-    const char* kinds[4];    // the mutation kinds of the stats (their first words name them in the JSON; null: none)
+    const char* kinds[5];    // the mutation kinds of the stats (their first words name them in the JSON; null: none)
 };
 EnergyChains erpt_chains_config();
 // Throws InputError for what mlt's path space does not hold (sky and distant lights, --max-depth > 64).
@@ -50,9 +50,10 @@ EnergyChains mlt_chains_config(const RenderContext& ctx);
 // What one generation on one device gave.
 struct EnergyGeneration {
     std::vector<float> film;     // its deposits: an unbiased image
-    cl_uint cs[32] = {0};        // the chain kernels' counters (kind k's accepted, proposed, jump at
-                                 // {0,5,8,11}, {1,6,9,12}, {3,7,10,13}; [2] unevaluable; [4] longest run;
-                                 // lens sizes from 14, angle sizes from 23)
+    cl_uint cs[40] = {0};        // the chain kernels' counters (kind k's accepted, proposed, jump at
+                                 // {0,5,8,11,32}, {1,6,9,12,33}, {3,7,10,13,34}; [2] unevaluable; [4] longest
+                                 // run; lens sizes from 14, angle sizes from 23; mlt's manifold walks and
+                                 // their Newton steps at 35, 36)
     size_t chains = 0;
     unsigned long long proposed = 0;
     cl_uint rays = 0;
@@ -92,8 +93,9 @@ struct EnergyChainTotals {
         double proposed = 0, accepted = 0, jump = 0;
         double acceptance() const { return proposed > 0 ? accepted / proposed : 0.0; }
         double mean_jump() const { return accepted > 0 ? jump / accepted : 0.0; }  // pixels, of the accepted moves
-    } kinds[4];
+    } kinds[5];
     unsigned long long immobile = 0;
+    double manifold_walks = 0, manifold_steps = 0;
     std::vector<long long> chains_history;  // the first device's
     SizeFamily lens_f, angle_f;
     double generations = 0;

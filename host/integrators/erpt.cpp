@@ -91,13 +91,14 @@ EnergyChains mlt_chains_config(const RenderContext& ctx) {
                          std::to_string(ctx.settings.max_depth) + ")");
     const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
     return {"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
-            {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation"}};
+            {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation",
+             "manifold perturbation"}};
 }
 
 namespace {
 // Counters of kind k in the chain kernels' stats (erpt.cl, mlt.cl): accepted, proposed, summed per-chain mean
 // jump x 1024.
-const int kAcceptedAt[4] = {0, 5, 8, 11}, kProposedAt[4] = {1, 6, 9, 12}, kJumpAt[4] = {3, 7, 10, 13};
+const int kAcceptedAt[5] = {0, 5, 8, 11, 32}, kProposedAt[5] = {1, 6, 9, 12, 33}, kJumpAt[5] = {3, 7, 10, 13, 34};
 
 SceneInfo energy_scene_info(const RenderContext& ctx) {
     const RenderSettings& st = ctx.settings;
@@ -124,7 +125,7 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     // mlt: each seed's film point and colour, deposited if its chain cannot replay it
     if (cfg.replay) seed_info_ = dev.alloc(npix_ * 2 * sizeof(cl_float4), nullptr, "mlt seed film points");
     rays_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
-    stats_ = dev.alloc(32 * sizeof(cl_uint), nullptr, "chain counters");
+    stats_ = dev.alloc(sizeof(EnergyGeneration::cs), nullptr, "chain counters");
     starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
     starts_ = dev.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
     // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
@@ -185,6 +186,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
         set_arg(kc_, j++, SizeFamily::cdf(lens_w));
         set_arg(kc_, j++, SizeFamily::cdf(angle_w));
         set_arg(kc_, j++, (cl_float)st_.jump_cap);
+        if (cfg_.replay) set_arg(kc_, j++, (cl_int)st_.manifold);
         dev_.run(kc_, list.size());
     }
     out.film.resize(npix_ * 3);
@@ -203,7 +205,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
 
 EnergyChainTotals::EnergyChainTotals(const EnergyChains& c, const RenderSettings& st)
     : cfg(c), lens_f("lens", 14, st.adapt_rate > 0), angle_f("angle", 23, st.adapt_rate > 0) {  // lens.h LENS_STATS, ANGLE_STATS
-    while (nkinds < 4 && cfg.kinds[nkinds]) ++nkinds;
+    while (nkinds < 5 && cfg.kinds[nkinds]) ++nkinds;
 }
 
 void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_device, const RenderSettings& st,
@@ -214,6 +216,8 @@ void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_de
         kinds[k].jump += (double)g.cs[kJumpAt[k]] / 1024.0 * (double)L;
     }
     immobile += g.cs[2];
+    manifold_walks += g.cs[35];
+    manifold_steps += g.cs[36];
     lens_f.update(g.cs, L, first_device, st, lens_w);
     angle_f.update(g.cs, L, first_device, st, angle_w);
     if (first_device) chains_history.push_back((long long)g.chains);
@@ -231,6 +235,9 @@ std::string EnergyChainTotals::json(const Scene& scene) const {
           << ", \"acceptance\": " << acc << ", \"accepted_fraction\": " << acc << ", \"mean_jump_px\": " << jump << "}";
     }
     o << "],\n  \"chains_unevaluable\": " << immobile;
+    if (nkinds > 4)
+        o << ",\n  \"manifold_walks\": " << manifold_walks << ", \"manifold_mean_steps\": "
+          << (manifold_walks > 0 ? manifold_steps / manifold_walks : 0.0);
     // the sizes the kernels use (shared/sampling.h): pixels and radians
     double r2[3], t2[3];
     for (int k = 0; k < 3; ++k) {

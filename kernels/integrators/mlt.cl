@@ -6,19 +6,23 @@
  * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
  *   id * mv_slot) and makes `steps` mutations (bidirectional, or with
  *   probability `share` a perturbation for a path one can move: lens,
- *   caustic for E D S+ L, multi-chain for E S* D S+ ...; share = 1: the
+ *   caustic for E D S+ L, multi-chain for E S* D S+ ...; with `manifold` 1
+ *   the manifold perturbation (mlt_manifold.h) for E S+ D S+ L instead of the
+ *   multi-chain one, with 2 for E D S+ L too instead of the caustic one; share = 1: the
  *   others stay), depositing ed / steps
  *   after each
  *   (expected values). reads: scene, starts; writes: slots, film, ray_count,
  *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
  *   film jump x 1024; [5, 6, 7] the same for lens perturbations, [8, 9, 10]
- *   for caustic perturbations, [11, 12, 13] for multi-chain ones; [2] chains whose seed did not replay (they
+ *   for caustic perturbations, [11, 12, 13] for multi-chain ones, [32, 33, 34]
+ *   for manifold ones and [35, 36] their walks and Newton steps; [2] chains whose seed did not replay (they
  *   deposit their energy at the seed's film point, in its colour, from seed_info); [4] the
  *   longest run of rejections; from LENS_STATS, per lens size: proposed,
  *   accepted, sum of a jump^2; from ANGLE_STATS the same for the angle sizes
  *   of the caustic and multi-chain perturbations). Film offsets draw their
  *   size per step from lens_cdf, angles from angle_cdf (lens.h). */
 #include "mlt.h"
+#include "mlt_manifold.h"
 
 #define MLT_SEED_STREAM 0x6d6c7473u
 #define MLT_CHAIN_STREAM 0x6d6c7463u
@@ -44,7 +48,8 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* se
 
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
                          const __global float4* seed_info, __global uint* ray_count, __global uint* stats, uint count,
-                         uint steps, float ed, uint seed, uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap) {
+                         uint steps, float ed, uint seed, uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap,
+                         int manifold) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
@@ -80,15 +85,19 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     float ljump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
     uint aprop[LENS_SIZES] = {0, 0, 0}, aacc[LENS_SIZES] = {0, 0, 0};
     float ajump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
-    uint acc[4] = {0, 0, 0, 0}, prop[4] = {0, 0, 0, 0}, run = 0, longest = 0;
-    float jump[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    uint acc[5] = {0, 0, 0, 0, 0}, prop[5] = {0, 0, 0, 0, 0}, run = 0, longest = 0, walks = 0, wsteps = 0;
+    float jump[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     for (uint l = 0; l < steps; ++l) {
         MvRng r = {seed, gen, id, 1u + l, 0u, MLT_CHAIN_STREAM};
         PathView xs = mv_self(xv, K);
         int code, pk = mv_pert_kind(&xs, &code);
+        /* The manifold perturbation's paths (the selection stays x's family's: share): manifold 1,
+         * E S+ D S+ L (multi-chain paths ending on the light); 2, also E D S+ L (caustic paths) */
+        if (manifold >= 2 && pk == 2) { pk = 4; code = 16 * code; }
+        if (manifold >= 1 && pk == 3 && (code & 15) + (code >> 4) + 2 == K) pk = 4;
         float sel = pk ? share : 0.0f;
         float4 q = mv_rand(&r);
-        int kind = q.x < sel ? pk : 0;  /* 0 bidirectional, 1 lens, 2 caustic, 3 multi-chain */
+        int kind = q.x < sel ? pk : 0;  /* 0 bidirectional, 1 lens, 2 caustic, 3 multi-chain, 4 manifold */
         if (!kind && share >= 1.0f) {
             /* lens perturbations alone: a path they cannot move stays */
             film_splat(film, info, ux.x, ux.y, cx * (dep / Fx));
@@ -114,6 +123,11 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             asize = lens_pick(angle_cdf, q2.w);
             float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
             a = fmin(1.0f, mv_mchain(&s, xv, K, code, ux, off, caustic_t2_size(asize), q2.x, q2.y, z, &y, &uy, &cy, &rays));
+        } else if (kind == 4) {
+            float4 q2 = mv_rand(&r);
+            size = lens_pick(lens_cdf, q2.z);
+            float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
+            a = mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &wsteps, &rays);
         } else {
             int dl, dm;
             a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
@@ -155,8 +169,10 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     slot[0].p = (float4)(ux, 0.0f, 0.0f);
     slot[0].flags = K;
     atomic_add(ray_count, rays);
-    const int at_acc[4] = {0, 5, 8, 11}, at_prop[4] = {1, 6, 9, 12}, at_jump[4] = {3, 7, 10, 13};
-    for (int k = 0; k < 4; ++k) {
+    const int at_acc[5] = {0, 5, 8, 11, 32}, at_prop[5] = {1, 6, 9, 12, 33}, at_jump[5] = {3, 7, 10, 13, 34};
+    atomic_add(stats + 35, walks);
+    atomic_add(stats + 36, wsteps);
+    for (int k = 0; k < 5; ++k) {
         atomic_add(stats + at_acc[k], acc[k]);
         atomic_add(stats + at_prop[k], prop[k]);
         atomic_add(stats + at_jump[k], (uint)(jump[k] * 1024.0f / (float)steps));
