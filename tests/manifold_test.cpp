@@ -154,7 +154,7 @@ double distd(D3 a, float3 b) {
 
 // Walks c's x_b to target; expects success within the cap.
 void walk_to(const MfScene& s, Chain* c, float3 target, int* iters) {
-    ASSERT_TRUE(mf_walk(&s, c->v.data(), c->k(), target, kTol, iters)) << "the walk failed after " << *iters << " steps";
+    ASSERT_TRUE(mf_walk(&s, c->v.data(), c->k(), target, kTol, -1, iters)) << "the walk failed after " << *iters << " steps";
     EXPECT_LE(*iters, MF_MAX_ITER);
     EXPECT_LT(dist(c->v.back().p, target), kTol * 1.01f);
 }
@@ -311,7 +311,7 @@ double fd_dw_da(const MfScene& s, const Chain& c, float h) {
     auto dir = [&](float3 target, D3* w) {
         Chain x = c;
         int it = 0;
-        if (!mf_walk(&s, x.v.data(), x.k(), target, 5e-6f, &it)) return false;
+        if (!mf_walk(&s, x.v.data(), x.k(), target, 5e-6f, -1, &it)) return false;
         *w = unitd(d3(x.v[1].p) - d3(x.v[0].p));
         return true;
     };
@@ -389,7 +389,7 @@ TEST(Manifold, WalksAreReversibleAndFailCleanly) {
         Chain y = x;
         float3 target = x.v.back().p + make_float3(u(rng), u(rng), 0) * (n < 10000 ? 0.1f : 1.0f);
         int it = 0;
-        int r = mf_walk(&s, y.v.data(), y.k(), target, kTol, &it);
+        int r = mf_walk(&s, y.v.data(), y.k(), target, kTol, -1, &it);
         for (const MfVertex& v : y.v) ASSERT_TRUE(std::isfinite(v.p.x) && std::isfinite(v.p.y) && std::isfinite(v.p.z));
         if (!r) {
             ++failed;
@@ -403,7 +403,7 @@ TEST(Manifold, WalksAreReversibleAndFailCleanly) {
         EXPECT_NEAR(length(y.v[2].p), 1.0f, 1e-5f);
         // and back to x's end point
         Chain z = y;
-        if (mf_walk(&s, z.v.data(), z.k(), x.v.back().p, kTol, &it)) {
+        if (mf_walk(&s, z.v.data(), z.k(), x.v.back().p, kTol, -1, &it)) {
             ++back;
             EXPECT_LT(dist(z.v[1].p, x.v[1].p), 1e-5f * kScale);
             EXPECT_LT(dist(z.v[2].p, x.v[2].p), 1e-5f * kScale);

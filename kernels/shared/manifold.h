@@ -200,14 +200,14 @@ MLT_FN int mf_step(const MfVertex* v, int k, float3 target, float beta, float3* 
  * is its scene type. */
 
 /* Traces v[0] through v[1 .. k] from v[0] toward q into w (w[0] = v[0]); each
- * vertex must land on the surface its predecessor in v lay on, with the same
- * kind of scattering. */
-MLT_FN int mf_retrace(const MF_SCENE* s, const MfVertex* v, int k, float3 q, MfVertex* w) {
+ * specular vertex must land on the surface its predecessor in v lay on, with
+ * the same kind of scattering; x_b too unless loose_end (then any surface). */
+MLT_FN int mf_retrace(const MF_SCENE* s, const MfVertex* v, int k, float3 q, int loose_end, MfVertex* w) {
     w[0] = v[0];
     float3 d = normalize(q - v[0].p);
     for (int i = 1; i <= k + 1; ++i) {
         if (!MF_TRACE(s, w[i - 1].p, d, i == 1 ? 0 : &w[i - 1], &w[i])) return 0;
-        if (w[i].id != v[i].id) return 0;
+        if (w[i].id != v[i].id && !(loose_end && i == k + 1)) return 0;
         w[i].refract = v[i].refract;
         if (i <= k && !mf_scatter(&w[i], d, &d)) return 0;
     }
@@ -215,13 +215,16 @@ MLT_FN int mf_retrace(const MF_SCENE* s, const MfVertex* v, int k, float3 q, MfV
 }
 
 /* The manifold walk (Jakob and Marschner §5): moves x_b = v[k+1] to `target`
- * (a point of its surface) keeping v[1 .. k] specular, v[0] fixed: Newton
+ * (a point of a surface) keeping v[1 .. k] specular, v[0] fixed: Newton
  * steps through T_1, each projected back onto the scene by tracing from v[0];
  * a step that fails to trace or does not bring x_b closer is halved, a
  * success doubles the next (up to 1). Done when x_b is within tol of the
  * target; fails (returns 0, v unchanged) after MF_MAX_ITER steps or when the
- * step falls below MF_MIN_STEP. *iters: the steps taken. */
-MLT_FN int mf_walk(const MF_SCENE* s, MfVertex* v, int k, float3 target, float tol, int* iters) {
+ * step falls below MF_MIN_STEP. end_id < 0: x_b stays on its surface
+ * throughout; end_id >= 0: x_b may land on any surface on the way (a small
+ * light seen through glass is missed by the first guesses) and must end on
+ * surface end_id. *iters: the steps taken. */
+MLT_FN int mf_walk(const MF_SCENE* s, MfVertex* v, int k, float3 target, float tol, int end_id, int* iters) {
     MfVertex cur[MF_MAX_SPEC + 2], next[MF_MAX_SPEC + 2];
     for (int i = 0; i <= k + 1; ++i) cur[i] = v[i];
     float err = length(cur[k + 1].p - target), beta = 1.0f;
@@ -231,7 +234,7 @@ MLT_FN int mf_walk(const MF_SCENE* s, MfVertex* v, int k, float3 target, float t
         ++it;
         float3 q;
         if (!mf_step(cur, k, target, beta, &q)) { *iters = it; return 0; }
-        if (mf_retrace(s, cur, k, q, next)) {
+        if (mf_retrace(s, cur, k, q, end_id >= 0, next)) {
             float e = length(next[k + 1].p - target);
             if (e < err) {
                 for (int i = 0; i <= k + 1; ++i) cur[i] = next[i];
@@ -242,8 +245,9 @@ MLT_FN int mf_walk(const MF_SCENE* s, MfVertex* v, int k, float3 target, float t
         }
         beta *= 0.5f;
     }
-    for (int i = 0; i <= k + 1; ++i) v[i] = cur[i];
     *iters = it;
+    if (end_id >= 0 && cur[k + 1].id != end_id) return 0;
+    for (int i = 0; i <= k + 1; ++i) v[i] = cur[i];
     return 1;
 }
 #endif

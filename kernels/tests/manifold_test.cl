@@ -49,7 +49,7 @@ __kernel void manifold_walks(SCENE_PARAMS, __global float* out, uint seed, float
     float3 start = v[k + 1].p;
     float3 target = start + (v[k + 1].dpdu * cos(phi) + v[k + 1].dpdv * sin(phi)) * rr;
     int steps = 0;
-    int w = mf_walk(&s, x, k, target, tol, &steps);
+    int w = mf_walk(&s, x, k, target, tol, -1, &steps);
     o[1] = (float)w;
     o[2] = (float)steps;
     o[3] = length(x[k + 1].p - target);
@@ -58,7 +58,7 @@ __kernel void manifold_walks(SCENE_PARAMS, __global float* out, uint seed, float
     if (w) {
         MfVertex y[MF_MAX_SPEC + 2];
         for (int j = 0; j <= k + 1; ++j) y[j] = x[j];
-        int back = mf_walk(&s, y, k, start, tol, &steps);
+        int back = mf_walk(&s, y, k, start, tol, -1, &steps);
         o[4] = (float)back;
         float worst = 0.0f;
         for (int j = 1; j <= k; ++j) worst = fmax(worst, length(y[j].p - v[j].p));
@@ -72,7 +72,7 @@ __kernel void manifold_walks(SCENE_PARAMS, __global float* out, uint seed, float
             MfVertex z[MF_MAX_SPEC + 2];
             for (int j = 0; j <= k + 1; ++j) z[j] = x[j];
             float3 t = b + (q < 2 ? tu : tv) * ((q & 1) ? -h * sr : h * sr);
-            fd = mf_walk(&s, z, k, t, 1e-6f * sr, &steps);
+            fd = mf_walk(&s, z, k, t, 1e-6f * sr, -1, &steps);
             dirs[q] = mf_dir_of(z);
             for (int j = 1; j <= k + 1; ++j) same &= z[j].prim == x[j].prim;
         }
