@@ -2,6 +2,7 @@
 // mutation's forward and reverse ratios, and the chains on the door (the
 // furnace and the block-by-block convergence tests take mlt with the other
 // integrators).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -136,6 +137,50 @@ TEST(Mlt, CausticPerturbationRetracesItsPath) {
 // with X: a spot light over a floor seen in a mirror (E D S D L: the spot's
 // falloff toward the floor point X) and the caustic scene with a rough metal
 // floor (GGX roughness 0.3: paths E D S S X M L with M on the floor).
+// The manifold perturbation (mlt_manifold.h) on the caustic's seeds of its
+// family (E D S+ L here; E S+ D S+ L seeds are too rare to meet in a test):
+// a proposal x -> y and the reverse proposal from y (the opposite film
+// offset) return to x's vertices (1e-3 of the scene radius) and their ratios,
+// each F |det T| over the other's, multiply to 1 up to the walks' tolerance.
+// Measured over 8 passes: 132 proposals, the reverse built for 121 (92%: the
+// other 8% are a defect, a move whose reverse cannot be made breaks
+// detailed balance; hence --manifold is off by default, issue 23), median
+// |ln(a a')| 1e-3, worst 8.4e-2: the walks stop 1e-5 of the radius from
+// their targets, and near the sphere's focus (where the floor caustic is)
+// det T changes fast with position.
+TEST(Mlt, ManifoldRatioIsReciprocal) {
+    auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 64, 64);
+    CandidateKernel k(ls, "mlt_manifold_ratio", 2, 4);
+    size_t moves = 0, built_back = 0, far = 0, through = 0;
+    std::vector<double> errs;
+    double worst_d = 0;
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+        std::vector<float> r = k.run(seed);
+        for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
+            const float* o = &r[4 * p];
+            if (o[3] < 0) continue;
+            ++moves;
+            if (((int)o[3] & 15) > 0) ++through;
+            ASSERT_TRUE(std::isfinite(o[0]) && o[0] > 0 && std::isfinite(o[1])) << "candidate " << p;
+            if (!(o[1] > 0)) continue;
+            ++built_back;
+            errs.push_back(std::fabs(std::log((double)o[0] * o[1])));
+            worst_d = std::max(worst_d, (double)o[2]);
+            if (o[2] > 1e-3) ++far;
+        }
+    }
+    std::sort(errs.begin(), errs.end());
+    double med = errs.empty() ? 0 : errs[errs.size() / 2], worst = errs.empty() ? 0 : errs.back();
+    std::printf("caustic: %zu manifold proposals (%zu seen through glass), %zu reverse proposals built; |ln(a a')| "
+                "median %.2e, worst %.2e; %zu return farther than 1e-3 (worst %.2e of the radius)\n",
+                moves, through, built_back, med, worst, far, worst_d);
+    EXPECT_GT(moves, 100u);
+    EXPECT_GE(built_back, moves * 85 / 100);
+    EXPECT_LT(med, 3e-3);
+    EXPECT_LT(worst, 0.2);
+    EXPECT_EQ(far, 0u);
+}
+
 TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
     mlt_test::ensure_tmp_dir();
     // the caustic with its floor rough metal

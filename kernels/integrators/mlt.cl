@@ -127,7 +127,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             float4 q2 = mv_rand(&r);
             size = lens_pick(lens_cdf, q2.z);
             float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
-            a = mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &wsteps, &rays);
+            a = fmin(1.0f, mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &wsteps, &rays));
         } else {
             int dl, dm;
             a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);

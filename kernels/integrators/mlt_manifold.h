@@ -61,8 +61,9 @@ static inline float mvm_det(const MfVertex* c, int m2) {
  * walked from y's specular vertices back to L (it must give x's: one-to-one).
  * Walking from D toward the light goes the well-conditioned way: from a
  * fixed light through glass the map onto the floor compresses near the
- * focus, where the caustic is, and folds. Returns the acceptance (0: no
- * proposal); *walks, *steps: the walks made and their Newton steps. */
+ * focus, where the caustic is, and folds. Returns the ratio
+ * F(y)|det T(y)| / (F(x)|det T(x)|), unclamped (the acceptance is min(1, .);
+ * 0: no proposal); *walks, *steps: the walks made and their Newton steps. */
 static inline float mv_manifold(const Scene* s, const __global LightVertex* xv, int K, int code, float2 ux, float Fx,
                                 float Lx, float2 off, BdVertex* z, PathView* y, float2* uy, float3* col_y, float* Ly,
                                 uint* walks, uint* steps, uint* rays) {
@@ -140,7 +141,7 @@ static inline float mv_manifold(const Scene* s, const __global LightVertex* xv, 
     float Fy = luminance(*col_y);
     if (!(Fy > 0.0f) || !isfinite(Fy)) return 0.0f;
     float a = Fy / Fx * exp(*Ly - Lx) * (ty / tx);
-    return isfinite(a) ? fmin(1.0f, a) : 0.0f;
+    return isfinite(a) ? a : 0.0f;
 }
 
 #endif

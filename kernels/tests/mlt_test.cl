@@ -6,6 +6,7 @@
  * writes: out[4 id ..]: forward ratio, reverse ratio, K of x, K of y (-1: no
  * proposal built). slots: two path slots per work item (x, then y). */
 #include "integrators/mlt.h"
+#include "integrators/mlt_manifold.h"
 
 #define TEST_SEED_STREAM 0x6d6c7473u  /* mlt.cl's MLT_SEED_STREAM */
 
@@ -195,5 +196,67 @@ __kernel void mlt_replay_check(SCENE_PARAMS, __global LightVertex* slots, __glob
         PathView xs = mv_self(xv, Kr);
         float L;
         o[3] = colour_gap(mv_colour(&s, &xs, &L), col);
+    }
+}
+
+/* mlt_manifold_ratio: for each candidate whose seed path is E S* D S+ L on an
+ * area light (the caustic perturbation's family, or the multi-chain one's
+ * ending on the light), up to 16 manifold proposals (film offsets of random
+ * size); for the first that builds y, the reverse proposal from y (offset
+ * -off). out[4 id ..]: the ratio x -> y, the ratio y -> x (unclamped; 0 if
+ * the reverse builds nothing), the largest distance of the reverse's
+ * vertices from x's over the scene radius, m1 + 16 m2 (-1: no proposal
+ * built). slots: two path slots per work item (x, then y). */
+__kernel void mlt_manifold_ratio(SCENE_PARAMS, __global LightVertex* slots, __global float* out, uint seed) {
+    int id = get_global_id(0);
+    Scene s = make_scene(SCENE_ARGS);
+    int npix = info->camera.width * info->camera.height;
+    if (id >= npix) return;
+    __global LightVertex* xv = slots + (size_t)(2 * id) * mv_slot(&s) + 1;
+    __global LightVertex* yv = slots + (size_t)(2 * id + 1) * mv_slot(&s) + 1;
+    __global float* o = out + 4 * id;
+    o[0] = o[1] = o[2] = 0.0f;
+    o[3] = -1.0f;
+    BdVertex z[MV_MAX_VERTS];
+    uint rays = 0, walks = 0, steps = 0;
+    float2 ux;
+    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
+    if (K == 0) return;
+    PathView xs = mv_self(xv, K);
+    int code, pk = mv_pert_kind(&xs, &code);
+    if (pk == 2) code = 16 * code;
+    else if (!(pk == 3 && (code & 15) + (code >> 4) + 2 == K)) return;
+    float Lx;
+    float Fx = luminance(mv_colour(&s, &xs, &Lx));
+    if (!(Fx > 0.0f) || !isfinite(Fx)) return;
+    for (uint t = 0; t < 16; ++t) {
+        MvRng r = {seed, 5u, (uint)id, 1u + t, 0u, 0x6d6c7463u};
+        float4 q = mv_rand(&r);
+        int size = min((int)(q.w * (float)LENS_SIZES), LENS_SIZES - 1);
+        float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z), uy;
+        PathView y;
+        float3 cy;
+        float Ly;
+        float a = mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &steps, &rays);
+        if (!(a > 0.0f)) continue;
+        for (int i = 0; i < K; ++i) yv[i] = xv[i];  /* mv_commit writes in place: the kept vertices first */
+        mv_commit(yv, K, &y);
+        PathView ys = mv_self(yv, K);
+        float Ly2;
+        float Fy = luminance(mv_colour(&s, &ys, &Ly2));
+        BdVertex z2[MV_MAX_VERTS];
+        PathView x2;
+        float2 ux2;
+        float3 cx2;
+        float Lx2;
+        float b = mv_manifold(&s, yv, K, code, uy, Fy, Ly2, -off, z2, &x2, &ux2, &cx2, &Lx2, &walks, &steps, &rays);
+        float worst = 0.0f;
+        if (b > 0.0f)
+            for (int i = 1; i < K; ++i) worst = fmax(worst, length(pv_get(&x2, i).p - pv_get(&xs, i).p));
+        o[0] = a;
+        o[1] = b;
+        o[2] = worst / info->scene_center.w;
+        o[3] = (float)code;
+        return;
     }
 }
