@@ -98,6 +98,28 @@ namespace {
 
 using namespace mlt_cl;
 
+// The test scenes: a surface of id 1 (the specular one) and the receiver of id 2.
+// A plane mirror z = 0 and a wall x = 2.
+std::vector<MfPrim> plane_mirror() {
+    return {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 0, 1.0f},
+            {false, make_float3(2, 0, 0), make_float3(-1, 0, 0), 0, 2, 0, 1.0f}};
+}
+// Glass (ior 1.5) below z = 0 and a floor inside it at z = -1.
+std::vector<MfPrim> planar_glass() {
+    return {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 1, 1.5f},
+            {false, make_float3(0, 0, -1), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+}
+// A mirror unit sphere at the origin over a floor at z = -2.
+std::vector<MfPrim> mirror_sphere() {
+    return {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 0, 1.0f},
+            {false, make_float3(0, 0, -2), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+}
+// A glass unit sphere (ior 1.5) over a floor at z = -4, beyond its focus.
+std::vector<MfPrim> glass_sphere() {
+    return {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 1, 1.5f},
+            {false, make_float3(0, 0, -4), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+}
+
 const float kScale = 3.0f, kTol = 1e-5f;
 
 struct Chain {
@@ -162,8 +184,7 @@ void walk_to(const MfScene& s, Chain* c, float3 target, int* iters) {
 // A point seen in a plane mirror: the reflection point is where the segment
 // from x_a to x_b's mirror image crosses the mirror.
 TEST(Manifold, PlaneMirrorFindsTheReflectionPoint) {
-    std::vector<MfPrim> prims = {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 0, 1.0f},
-                                 {false, make_float3(2, 0, 0), make_float3(-1, 0, 0), 0, 2, 0, 1.0f}};
+    std::vector<MfPrim> prims = plane_mirror();
     MfScene s{&prims};
     float3 a = make_float3(-1, 0.2f, 1), b = make_float3(2, 0.5f, 0.8f);
     Chain c;
@@ -180,8 +201,7 @@ TEST(Manifold, PlaneMirrorFindsTheReflectionPoint) {
 // refraction point on the line between the two feet, where
 // sin(theta_air) = 1.5 sin(theta_glass), by bisection of its distance.
 TEST(Manifold, PlanarInterfaceFindsSnellsPoint) {
-    std::vector<MfPrim> prims = {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 1, 1.5f},
-                                 {false, make_float3(0, 0, -1), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+    std::vector<MfPrim> prims = planar_glass();
     MfScene s{&prims};
     float3 a = make_float3(0, 0, 1), b = make_float3(1, 0.3f, -1);
     Chain c;
@@ -210,8 +230,7 @@ void plane_of(D3 c, D3 a, D3 b, D3* e1, D3* e2) {
 // reflection point on the great circle through a and b where the two unit
 // directions' components along the circle's tangent cancel, by bisection.
 TEST(Manifold, MirrorSphereFindsTheReflectionPoint) {
-    std::vector<MfPrim> prims = {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 0, 1.0f},
-                                 {false, make_float3(0, 0, -2), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+    std::vector<MfPrim> prims = mirror_sphere();
     MfScene s{&prims};
     float3 a = make_float3(2.5f, 0.3f, 0.5f), b = make_float3(1.6f, -0.7f, -2);
     Chain c;
@@ -251,8 +270,7 @@ double refract_angle(double alpha, double phi, double n1, double n2, bool* ok) {
 // the plane of a, b and the centre; the direction leaving a is found by
 // bisection so that the ray, refracted by angles at both crossings, lands on b.
 TEST(Manifold, GlassSphereFindsBothRefractionPoints) {
-    std::vector<MfPrim> prims = {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 1, 1.5f},
-                                 {false, make_float3(0, 0, -4), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+    std::vector<MfPrim> prims = glass_sphere();
     MfScene s{&prims};
     float3 a = make_float3(0.4f, 0.1f, 3), b = make_float3(0.5f, 0.45f, -4);
     Chain c;
@@ -334,20 +352,16 @@ TEST(Manifold, GeometricTermMatchesFiniteDifferences) {
         {"direct", {{false, make_float3(0, 0, -1), make_float3(0, 0, 1), 0, 2, 0, 1.0f}},
          make_float3(0, 0, 1), make_float3(0.2f, 0.1f, -1), make_float3(0.5f, 0.3f, -1), 0},
         {"plane mirror",
-         {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 0, 1.0f},
-          {false, make_float3(2, 0, 0), make_float3(-1, 0, 0), 0, 2, 0, 1.0f}},
+         plane_mirror(),
          make_float3(-1, 0.2f, 1), make_float3(0.3f, -0.2f, 0), make_float3(2, 0.5f, 0.8f), 1},
         {"planar glass",
-         {{false, make_float3(0, 0, 0), make_float3(0, 0, 1), 0, 1, 1, 1.5f},
-          {false, make_float3(0, 0, -1), make_float3(0, 0, 1), 0, 2, 0, 1.0f}},
+         planar_glass(),
          make_float3(0, 0, 1), make_float3(-0.2f, 0.4f, 0), make_float3(1, 0.3f, -1), 1},
         {"mirror sphere",
-         {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 0, 1.0f},
-          {false, make_float3(0, 0, -2), make_float3(0, 0, 1), 0, 2, 0, 1.0f}},
+         mirror_sphere(),
          make_float3(2.5f, 0.3f, 0.5f), make_float3(0.8f, 0.1f, -0.3f), make_float3(1.6f, -0.7f, -2), 1},
         {"glass sphere",
-         {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 1, 1.5f},
-          {false, make_float3(0, 0, -4), make_float3(0, 0, 1), 0, 2, 0, 1.0f}},
+         glass_sphere(),
          make_float3(0.4f, 0.1f, 3), make_float3(0.1f, -0.1f, 1), make_float3(0.5f, 0.45f, -4), 2},
     };
     for (const Case& cs : cases) {
@@ -375,8 +389,7 @@ TEST(Manifold, GeometricTermMatchesFiniteDifferences) {
 // to fail). With the floor at z = -2, near the focus, 89% of these walks failed
 // and some walked back to another root: a mutation must check the reverse walk.
 TEST(Manifold, WalksAreReversibleAndFailCleanly) {
-    std::vector<MfPrim> prims = {{true, make_float3(0, 0, 0), make_float3(0, 0, 0), 1.0f, 1, 1, 1.5f},
-                                 {false, make_float3(0, 0, -4), make_float3(0, 0, 1), 0, 2, 0, 1.0f}};
+    std::vector<MfPrim> prims = glass_sphere();
     MfScene s{&prims};
     float3 a = make_float3(0.4f, 0.1f, 3);
     Chain x;

@@ -32,6 +32,9 @@ struct SizeFamily {
 };
 
 // What differs between the integrators on this driver.
+// Mutation kinds the energy-chain kernels count at most (mlt: bidirectional, lens, caustic, multi-chain, manifold).
+constexpr int kMaxEnergyKinds = 5;
+
 struct EnergyChains {
     const char* name;
     const char* program;
@@ -41,7 +44,7 @@ struct EnergyChains {
     size_t default_spc;
     bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
     size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
-    const char* kinds[5];    // the mutation kinds of the stats (their first words name them in the JSON; null: none)
+    const char* kinds[kMaxEnergyKinds];  // the mutation kinds of the stats (their first words name them in the JSON; null: none)
 };
 EnergyChains erpt_chains_config();
 // Throws InputError for what mlt's path space does not hold (sky and distant lights, --max-depth > 64).
@@ -93,7 +96,7 @@ struct EnergyChainTotals {
         double proposed = 0, accepted = 0, jump = 0;
         double acceptance() const { return proposed > 0 ? accepted / proposed : 0.0; }
         double mean_jump() const { return accepted > 0 ? jump / accepted : 0.0; }  // pixels, of the accepted moves
-    } kinds[5];
+    } kinds[kMaxEnergyKinds];
     unsigned long long immobile = 0;
     double manifold_walks = 0, manifold_steps = 0;
     std::vector<long long> chains_history;  // the first device's

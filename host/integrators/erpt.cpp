@@ -98,7 +98,8 @@ EnergyChains mlt_chains_config(const RenderContext& ctx) {
 namespace {
 // Counters of kind k in the chain kernels' stats (erpt.cl, mlt.cl): accepted, proposed, summed per-chain mean
 // jump x 1024.
-const int kAcceptedAt[5] = {0, 5, 8, 11, 32}, kProposedAt[5] = {1, 6, 9, 12, 33}, kJumpAt[5] = {3, 7, 10, 13, 34};
+const int kAcceptedAt[kMaxEnergyKinds] = {0, 5, 8, 11, 32}, kProposedAt[kMaxEnergyKinds] = {1, 6, 9, 12, 33},
+          kJumpAt[kMaxEnergyKinds] = {3, 7, 10, 13, 34};
 
 SceneInfo energy_scene_info(const RenderContext& ctx) {
     const RenderSettings& st = ctx.settings;
@@ -205,7 +206,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
 
 EnergyChainTotals::EnergyChainTotals(const EnergyChains& c, const RenderSettings& st)
     : cfg(c), lens_f("lens", 14, st.adapt_rate > 0), angle_f("angle", 23, st.adapt_rate > 0) {  // lens.h LENS_STATS, ANGLE_STATS
-    while (nkinds < 5 && cfg.kinds[nkinds]) ++nkinds;
+    while (nkinds < kMaxEnergyKinds && cfg.kinds[nkinds]) ++nkinds;
 }
 
 void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_device, const RenderSettings& st,

@@ -690,6 +690,26 @@ static inline float mv_bidir(const Scene* s, const __global LightVertex* xv, int
     return fmin(1.0f, mv_bidir_ratio(s, &xs, y, l, m, lens_p, col_y));
 }
 
+/* The camera ray through film point v retraced through x's first m delta
+ * lobes (x's flags) into z[0 .. m]; z[m] is where it lands (its flags left
+ * to the caller). 0 if a ray misses or a lobe does not scatter. */
+static inline int mv_camera_retrace(const Scene* s, const __global LightVertex* xv, int m, float2 v, BdVertex* z,
+                                    uint* rays) {
+    float3 o, d = camera_ray(s->info->camera, v.x, v.y, &o);
+    for (int i = 0; i <= m; ++i) {
+        Hit h;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &h)) return 0;
+        z[i] = mv_hit(s, &h, o, d);
+        if (i == m) break;
+        int fl = xv[i].pad0;
+        z[i].flags = fl;
+        float3 wo, wi;
+        if (!bd_nonzero(ps_specular_step(s, &z[i], (fl & PV_TRANSMIT) != 0, &o, &d, &wo, &wi))) return 0;
+    }
+    return 1;
+}
+
 /* The lens perturbation of x (m leading delta vertices, F = Fx exp(Lx)) by film offset off. */
 static inline float mv_lens(const Scene* s, const __global LightVertex* xv, int K, int m, float2 ux, float Fx, float Lx,
                             float2 off, BdVertex* z, PathView* y, float2* uy, float3* col_y, float* Ly, uint* rays) {
@@ -700,18 +720,7 @@ static inline float mv_lens(const Scene* s, const __global LightVertex* xv, int 
     y->x = xv; y->z = z; y->w = 0; y->l = 0; y->na = m + 1; y->m = m + 2; y->K = K;
     y->fl_l = 0;
     y->fl_r = m + 2 <= K ? xv[m + 1].pad0 : 0;
-    float3 o, d = camera_ray(c, v.x, v.y, &o);
-    for (int i = 0; i <= m; ++i) {
-        Hit h;
-        ++*rays;
-        if (!scene_intersect(s, o, d, INFINITY, &h)) return 0.0f;
-        z[i] = mv_hit(s, &h, o, d);
-        if (i == m) break;
-        int fl = xv[i].pad0;
-        z[i].flags = fl;
-        float3 wo, wi;
-        if (!bd_nonzero(ps_specular_step(s, &z[i], (fl & PV_TRANSMIT) != 0, &o, &d, &wo, &wi))) return 0.0f;
-    }
+    if (!mv_camera_retrace(s, xv, m, v, z, rays)) return 0.0f;
     if (m + 1 == K) {
         if (!bd_nonzero(z[m].le)) return 0.0f;
         z[m].flags = PV_LIGHT;

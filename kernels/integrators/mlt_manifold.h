@@ -85,18 +85,7 @@ static inline float mv_manifold(const Scene* s, const __global LightVertex* xv, 
     float tx = mvm_det(cx, m2);
     if (!(tx > 0.0f)) return 0.0f;
     /* the camera retraced through x's m1 delta lobes to D' */
-    float3 o, d = camera_ray(cam, v.x, v.y, &o);
-    for (int i = 0; i <= m1; ++i) {
-        Hit h;
-        ++*rays;
-        if (!scene_intersect(s, o, d, INFINITY, &h)) return 0.0f;
-        z[i] = mv_hit(s, &h, o, d);
-        if (i == m1) break;
-        int fl = xv[i].pad0;
-        z[i].flags = fl;
-        float3 wo, wi;
-        if (!bd_nonzero(ps_specular_step(s, &z[i], (fl & PV_TRANSMIT) != 0, &o, &d, &wo, &wi))) return 0.0f;
-    }
+    if (!mv_camera_retrace(s, xv, m1, v, z, rays)) return 0.0f;
     z[m1].flags = 0;
     /* from D' toward x's first specular vertex, walked onto L */
     if (!mvm_chain(s, z[m1].p, z[m1].ng, cx[1].p, &xs, m1, m2, cy, rays)) return 0.0f;
