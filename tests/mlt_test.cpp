@@ -142,12 +142,14 @@ TEST(Mlt, CausticPerturbationRetracesItsPath) {
 // a proposal x -> y and the reverse proposal from y (the opposite film
 // offset) return to x's vertices (1e-3 of the scene radius) and their ratios,
 // each F |det T| over the other's, multiply to 1 up to the walks' tolerance.
-// Measured over 8 passes: 132 proposals, the reverse built for 121 (92%: the
-// other 8% are a defect, a move whose reverse cannot be made breaks
-// detailed balance; hence --manifold is off by default, issue 23), median
-// |ln(a a')| 1e-3, worst 8.4e-2: the walks stop 1e-5 of the radius from
-// their targets, and near the sphere's focus (where the floor caustic is)
-// det T changes fast with position.
+// mv_manifold makes the whole reverse move itself and rejects y unless it
+// builds and returns to x, so every proposal's reverse builds up to rounding:
+// the reverse from y returns to x within the walks' precision times the
+// chain's magnification (not to x itself), and from there its own reverse
+// check can fail. Measured over 8 passes: 131 proposals, the reverse built for
+// 128 (98%; before the forward made the whole reverse, 121 of 132), median
+// |ln(a a')| 5e-4, worst 8.4e-2 (near the sphere's focus, where the floor
+// caustic is, det T changes fast with position).
 TEST(Mlt, ManifoldRatioIsReciprocal) {
     auto ls = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 64, 64);
     CandidateKernel k(ls, "mlt_manifold_ratio", 2, 4);
@@ -175,7 +177,7 @@ TEST(Mlt, ManifoldRatioIsReciprocal) {
                 "median %.2e, worst %.2e; %zu return farther than 1e-3 (worst %.2e of the radius)\n",
                 moves, through, built_back, med, worst, far, worst_d);
     EXPECT_GT(moves, 100u);
-    EXPECT_GE(built_back, moves * 85 / 100);
+    EXPECT_GE(built_back, moves * 95 / 100);
     EXPECT_LT(med, 3e-3);
     EXPECT_LT(worst, 0.2);
     EXPECT_EQ(far, 0u);

@@ -56,7 +56,7 @@ struct EnergyGeneration {
     cl_uint cs[40] = {0};        // the chain kernels' counters (kind k's accepted, proposed, jump at
                                  // {0,5,8,11,32}, {1,6,9,12,33}, {3,7,10,13,34}; [2] unevaluable; [4] longest
                                  // run; lens sizes from 14, angle sizes from 23; mlt's manifold walks and
-                                 // their Newton steps at 35, 36)
+                                 // their Newton steps at 35, 36, the walks that converged at 37)
     size_t chains = 0;
     unsigned long long proposed = 0;
     cl_uint rays = 0;
@@ -98,7 +98,7 @@ struct EnergyChainTotals {
         double mean_jump() const { return accepted > 0 ? jump / accepted : 0.0; }  // pixels, of the accepted moves
     } kinds[kMaxEnergyKinds];
     unsigned long long immobile = 0;
-    double manifold_walks = 0, manifold_steps = 0;
+    double manifold_walks = 0, manifold_steps = 0, manifold_converged = 0;
     std::vector<long long> chains_history;  // the first device's
     SizeFamily lens_f, angle_f;
     double generations = 0;

@@ -219,6 +219,7 @@ void EnergyChainTotals::add(const EnergyGeneration& g, unsigned L, bool first_de
     immobile += g.cs[2];
     manifold_walks += g.cs[35];
     manifold_steps += g.cs[36];
+    manifold_converged += g.cs[37];
     lens_f.update(g.cs, L, first_device, st, lens_w);
     angle_f.update(g.cs, L, first_device, st, angle_w);
     if (first_device) chains_history.push_back((long long)g.chains);
@@ -238,7 +239,8 @@ std::string EnergyChainTotals::json(const Scene& scene) const {
     o << "],\n  \"chains_unevaluable\": " << immobile;
     if (nkinds > 4)
         o << ",\n  \"manifold_walks\": " << manifold_walks << ", \"manifold_mean_steps\": "
-          << (manifold_walks > 0 ? manifold_steps / manifold_walks : 0.0);
+          << (manifold_walks > 0 ? manifold_steps / manifold_walks : 0.0) << ", \"manifold_walks_converged\": "
+          << (manifold_walks > 0 ? manifold_converged / manifold_walks : 0.0);
     // the sizes the kernels use (shared/sampling.h): pixels and radians
     double r2[3], t2[3];
     for (int k = 0; k < 3; ++k) {

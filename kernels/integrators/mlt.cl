@@ -15,7 +15,7 @@
  *   stats ([0, 1, 3] bidirectional accepted, proposed, summed per-chain mean
  *   film jump x 1024; [5, 6, 7] the same for lens perturbations, [8, 9, 10]
  *   for caustic perturbations, [11, 12, 13] for multi-chain ones, [32, 33, 34]
- *   for manifold ones and [35, 36] their walks and Newton steps; [2] chains whose seed did not replay (they
+ *   for manifold ones and [35, 36, 37] their walks, Newton steps and walks that converged; [2] chains whose seed did not replay (they
  *   deposit their energy at the seed's film point, in its colour, from seed_info); [4] the
  *   longest run of rejections; from LENS_STATS, per lens size: proposed,
  *   accepted, sum of a jump^2; from ANGLE_STATS the same for the angle sizes
@@ -85,7 +85,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     float ljump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
     uint aprop[LENS_SIZES] = {0, 0, 0}, aacc[LENS_SIZES] = {0, 0, 0};
     float ajump2[LENS_SIZES] = {0.0f, 0.0f, 0.0f};
-    uint acc[5] = {0, 0, 0, 0, 0}, prop[5] = {0, 0, 0, 0, 0}, run = 0, longest = 0, walks = 0, wsteps = 0;
+    uint acc[5] = {0, 0, 0, 0, 0}, prop[5] = {0, 0, 0, 0, 0}, run = 0, longest = 0, walks[2] = {0, 0}, wsteps = 0;
     float jump[5] = {0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
     for (uint l = 0; l < steps; ++l) {
         MvRng r = {seed, gen, id, 1u + l, 0u, MLT_CHAIN_STREAM};
@@ -127,7 +127,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             float4 q2 = mv_rand(&r);
             size = lens_pick(lens_cdf, q2.z);
             float2 off = lens_offset(LENS_R1, lens_r2_of(&s, size), q.y, q.z);
-            a = fmin(1.0f, mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &wsteps, &rays));
+            a = fmin(1.0f, mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, walks, &wsteps, &rays));
         } else {
             int dl, dm;
             a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
@@ -170,7 +170,8 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     slot[0].flags = K;
     atomic_add(ray_count, rays);
     const int at_acc[5] = {0, 5, 8, 11, 32}, at_prop[5] = {1, 6, 9, 12, 33}, at_jump[5] = {3, 7, 10, 13, 34};
-    atomic_add(stats + 35, walks);
+    atomic_add(stats + 35, walks[0]);
+    atomic_add(stats + 37, walks[1]);
     atomic_add(stats + 36, wsteps);
     for (int k = 0; k < 5; ++k) {
         atomic_add(stats + at_acc[k], acc[k]);

@@ -35,6 +35,7 @@ MLT_BEGIN
 #define MF_MAX_SPEC 8      /* specular vertices in a chain, at most */
 #define MF_MAX_ITER 40     /* Newton steps of one walk, at most */
 #define MF_MIN_STEP 1e-4f  /* a walk whose step halves below this fails */
+#define MF_POLISH 2        /* full Newton steps after the tolerance is met, while they halve the error */
 
 typedef struct MfVertex {
     float3 p, n, ng;       /* position, unit shading normal, unit geometric normal (on n's side) */
@@ -219,7 +220,7 @@ MLT_FN int mf_retrace(const MF_SCENE* s, const MfVertex* v, int k, float3 q, int
  * steps through T_1, each projected back onto the scene by tracing from v[0];
  * a step that fails to trace or does not bring x_b closer is halved, a
  * success doubles the next (up to 1). Done when x_b is within tol of the
- * target; fails (returns 0, v unchanged) after MF_MAX_ITER steps or when the
+ * target (then polished); fails (returns 0, v unchanged) after MF_MAX_ITER steps or when the
  * step falls below MF_MIN_STEP. end_id < 0: x_b stays on its surface
  * throughout; end_id >= 0: x_b may land on any surface on the way (a small
  * light seen through glass is missed by the first guesses) and must end on
@@ -244,6 +245,18 @@ MLT_FN int mf_walk(const MF_SCENE* s, MfVertex* v, int k, float3 target, float t
             }
         }
         beta *= 0.5f;
+    }
+    /* polish: Newton converges quadratically, so up to MF_POLISH more full steps
+     * take the end to the rounding floor, which makes two walks onto one root
+     * (a move and its reverse) agree far below tol where the chain magnifies */
+    for (int p = 0; p < MF_POLISH && err > 0.0f; ++p) {
+        float3 q;
+        ++it;
+        if (!mf_step(cur, k, target, 1.0f, &q) || !mf_retrace(s, cur, k, q, end_id >= 0, next)) break;
+        float e = length(next[k + 1].p - target);
+        if (!(e < 0.5f * err) || (end_id >= 0 && next[k + 1].id != end_id)) break;
+        for (int i = 0; i <= k + 1; ++i) cur[i] = next[i];
+        err = e;
     }
     *iters = it;
     if (end_id >= 0 && cur[k + 1].id != end_id) return 0;

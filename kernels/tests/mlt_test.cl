@@ -218,7 +218,7 @@ __kernel void mlt_manifold_ratio(SCENE_PARAMS, __global LightVertex* slots, __gl
     o[0] = o[1] = o[2] = 0.0f;
     o[3] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
-    uint rays = 0, walks = 0, steps = 0;
+    uint rays = 0, walks[2] = {0, 0}, steps = 0;
     float2 ux;
     int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
     if (K == 0) return;
@@ -237,7 +237,7 @@ __kernel void mlt_manifold_ratio(SCENE_PARAMS, __global LightVertex* slots, __gl
         PathView y;
         float3 cy;
         float Ly;
-        float a = mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, &walks, &steps, &rays);
+        float a = mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, walks, &steps, &rays);
         if (!(a > 0.0f)) continue;
         for (int i = 0; i < K; ++i) yv[i] = xv[i];  /* mv_commit writes in place: the kept vertices first */
         mv_commit(yv, K, &y);
@@ -249,7 +249,7 @@ __kernel void mlt_manifold_ratio(SCENE_PARAMS, __global LightVertex* slots, __gl
         float2 ux2;
         float3 cx2;
         float Lx2;
-        float b = mv_manifold(&s, yv, K, code, uy, Fy, Ly2, -off, z2, &x2, &ux2, &cx2, &Lx2, &walks, &steps, &rays);
+        float b = mv_manifold(&s, yv, K, code, uy, Fy, Ly2, -off, z2, &x2, &ux2, &cx2, &Lx2, walks, &steps, &rays);
         float worst = 0.0f;
         if (b > 0.0f)
             for (int i = 1; i < K; ++i) worst = fmax(worst, length(pv_get(&x2, i).p - pv_get(&xs, i).p));
