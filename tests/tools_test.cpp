@@ -142,13 +142,13 @@ TEST(Tools, BenchReportsEveryFigure) {
                                   " --device 0 --seconds 0.05 --width 16 --height 16 --json " + json, &rc);
     ASSERT_EQ(rc, 0) << out;
     for (const char* what : {"primary (coherent)", "random (incoherent)", "shadow (any hit)", "path samples/s",
-                             "mutations/s", "program pt.cl: cold"})
+                             "mutations/s", "program pt.cl: cold", "mlt --manifold all"})
         EXPECT_NE(out.find(what), std::string::npos) << what << "\n" << out;
     std::ifstream f(json);
     std::stringstream ss;
     ss << f.rdbuf();
     for (const char* key : {"\"embree_1\"", "\"embree_1M\"", "\"ours\"", "\"stage_ms\"", "\"bytes_per_chain\"",
-                            "\"pt_generic_samples_per_s\""})
+                            "\"pt_generic_samples_per_s\"", "\"mlt_manifold\"", "\"walks_per_s\""})
         EXPECT_NE(ss.str().find(key), std::string::npos) << key;
 }
 

@@ -200,18 +200,22 @@ double samples_per_second(Device& dev, const Scene& s, const FlatBvh& bvh, bool 
     return rs.samples / rs.seconds;
 }
 
-// mlt for `budget` seconds at lens share `lens`: mutations/s and the
-// proposals and acceptance of each kind (bidirectional, lens) from its stats.
+// mlt for `budget` seconds at lens share `lens` and --manifold `manifold`:
+// mutations/s, the proposals and acceptance of each kind (bidirectional,
+// lens, caustic, multi-chain, manifold) and the manifold walks from its stats.
 struct MltBench {
-    double mps = 0, proposed[2] = {0, 0}, acceptance[2] = {0, 0}, seconds = 0;
+    double mps = 0, proposed[5] = {0, 0, 0, 0, 0}, acceptance[5] = {0, 0, 0, 0, 0}, seconds = 0;
+    double walks = 0, mean_steps = 0, converged = 0;
     size_t bytes_per_chain = 0;
 };
-MltBench mlt_bench(Device& dev, const Scene& s, const FlatBvh& bvh, double budget, int max_depth, double lens) {
+MltBench mlt_bench(Device& dev, const Scene& s, const FlatBvh& bvh, double budget, int max_depth, double lens,
+                   int manifold) {
     RenderSettings st;
     st.integrator = "mlt";
     st.max_depth = max_depth;
     st.progress = false;
     st.perturb_share = lens;
+    st.manifold = manifold;
     RenderSettings warm = st;
     warm.spp = 1;
     RenderContext wctx{s, bvh, warm, {&dev}, {}};
@@ -231,11 +235,14 @@ MltBench mlt_bench(Device& dev, const Scene& s, const FlatBvh& bvh, double budge
     m.mps = num(0, "\"mutations_per_second\"");
     m.bytes_per_chain = (size_t)num(0, "\"bytes_per_chain\"");
     size_t at = j.find("\"kinds\"");
-    for (int k = 0; k < 2 && at != std::string::npos; ++k) {
+    for (int k = 0; k < 5 && at != std::string::npos; ++k) {
         at = j.find("{", at + 1);
         m.proposed[k] = num(at, "\"proposed\"");
         m.acceptance[k] = num(at, "\"acceptance\"");
     }
+    m.walks = num(0, "\"manifold_walks\"");
+    m.mean_steps = num(0, "\"manifold_mean_steps\"");
+    m.converged = num(0, "\"manifold_walks_converged\"");
     m.seconds = rs.seconds;
     return m;
 }
@@ -399,12 +406,13 @@ int run_bench(const BenchSettings& b) {
             std::printf("erpt (lens perturbations) path evaluations/s: %.3g (seeds and perturbations); %zu bytes per chain\n",
                         erpt, sizeof(PathState));
             double mlt_mps = 0, mlt_bidir_mps = 0, mlt_lens_mps = 0, mlt_acc[2] = {0, 0};
+            MltBench mf;
             size_t mlt_bytes = 0;
             bool has_sky = false;
             for (const Light& l : s.lights) has_sky |= l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL;
             if (!has_sky && b.max_depth <= 64) {
-                MltBench mix = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5);
-                MltBench bid = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.0);
+                MltBench mix = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5, 1);
+                MltBench bid = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.0, 1);
                 mlt_mps = mix.mps;
                 mlt_bidir_mps = bid.mps;
                 mlt_lens_mps = mix.proposed[1] / std::max(1e-9, mix.seconds);
@@ -414,6 +422,15 @@ int run_bench(const BenchSettings& b) {
                 std::printf("mlt mutations/s: %.3g (bidirectional mutations and perturbations, half each where one can move "
                             "the path: acceptance bidirectional %.3f, lens %.3f); bidirectional alone %.3g; %zu bytes per chain\n",
                             mlt_mps, mlt_acc[0], mlt_acc[1], mlt_bidir_mps, mlt_bytes);
+                // the manifold perturbation on every path it can serve (E S* D S+ L), caustics seen directly included
+                mf = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5, 2);
+                if (mf.walks > 0)
+                    std::printf("mlt --manifold all: %.3g mutations/s; manifold perturbation %.3g proposals/s, accepted "
+                                "%.3f; %.3g walks/s, %.3f converged, %.2f Newton steps a walk\n",
+                                mf.mps, mf.proposed[4] / std::max(1e-9, mf.seconds), mf.acceptance[4],
+                                mf.walks / std::max(1e-9, mf.seconds), mf.converged, mf.mean_steps);
+                else
+                    std::printf("mlt --manifold all: no path the manifold perturbation serves (E S* D S+ L on an area light)\n");
             } else {
                 std::printf("mlt: not run (the scene has a sky or distant light, or max depth > 64)\n");
             }
@@ -429,6 +446,10 @@ int run_bench(const BenchSettings& b) {
                << mlt_bidir_mps << ", \"mlt_lens_proposals_per_s\": " << mlt_lens_mps
                << ", \"mlt_acceptance\": {\"bidirectional\": " << mlt_acc[0] << ", \"lens\": " << mlt_acc[1]
                << "}, \"mlt_bytes_per_chain\": " << mlt_bytes
+               << ", \"mlt_manifold\": {\"mutations_per_s\": " << mf.mps << ", \"proposals_per_s\": "
+               << mf.proposed[4] / std::max(1e-9, mf.seconds) << ", \"acceptance\": " << mf.acceptance[4]
+               << ", \"walks_per_s\": " << mf.walks / std::max(1e-9, mf.seconds) << ", \"walks_converged\": "
+               << mf.converged << ", \"mean_newton_steps\": " << mf.mean_steps << "}"
                << ", \"mmlt_mutations_per_s\": " << mm.fused_mps << ", \"mmlt_bytes_per_chain\": " << mm.bytes_per_chain
                << ", \"mmlt_stage_ms\": {\"mutate\": " << mm.stage_ms[0] << ", \"evaluate\": " << mm.stage_ms[1]
                << ", \"accept\": " << mm.stage_ms[2] << ", \"splat\": " << mm.stage_ms[3] << "}"
