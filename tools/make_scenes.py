@@ -166,6 +166,25 @@ class Geometry:
                 if i != rings - 1:
                     self.indices += [v01, v11, v10]
 
+    def heightfield(self, x_range, z_range, n, height, gradient):
+        """A grid surface y = height(x, z) of n x n cells with smooth upward
+        normals from the analytic gradient (dy/dx, dy/dz) = gradient(x, z)."""
+        base = len(self.positions)
+        for i in range(n + 1):
+            z = z_range[0] + (z_range[1] - z_range[0]) * i / n
+            for j in range(n + 1):
+                x = x_range[0] + (x_range[1] - x_range[0]) * j / n
+                gx, gz = gradient(x, z)
+                self.positions.append([x, height(x, z), z])
+                self.normals.append(normalize([-gx, 1.0, -gz]))
+        row = n + 1
+        for i in range(n):
+            for j in range(n):
+                v00 = base + i * row + j
+                v01, v10, v11 = v00 + 1, v00 + row, v00 + row + 1
+                # counter-clockwise seen from above (+y)
+                self.indices += [v00, v10, v11, v00, v11, v01]
+
 
 # ---------------------------------------------------------------- glTF
 
@@ -495,6 +514,45 @@ def furnace(albedo=0.5, emission=1.0, scale=1.0, offset=0.0, light_outside=False
     return gltf
 
 
+POOL_WATER_Y = 0.5   # the water's mean level over the pool floor, metres
+POOL_WAVE = 0.025    # wave amplitude
+
+
+def pool():
+    """A diffuse pool floor under a curved water surface (ior 1.33, smooth
+    interpolated normals), lit by a small light and seen from above through
+    the water: the floor's light comes as E S D S L paths (issue 23)."""
+    gltf = Gltf('pool')
+    white = gltf.add_material('white', WHITE_CORNELL)
+    tile = gltf.add_material('tile', [0.55, 0.7, 0.75, 1.0])
+    water = gltf.add_material('water', [1.0, 1.0, 1.0, 1.0], roughness=0.0, extensions={
+        'KHR_materials_transmission': {'transmissionFactor': 1.0},
+        'KHR_materials_ior': {'ior': 1.33},
+        'KHR_materials_volume': {'thicknessFactor': POOL_WATER_Y}})
+    light = gltf.add_emitter('light', strength=150.0)
+    span = (-1.0, 1.0)
+    gltf.add_object('pool_floor', rect_geometry(1, 0.0, +1, span, span), tile)
+    for name, axis, value, facing in (('wall_back', 2, -1.0, +1), ('wall_front', 2, 1.0, -1),
+                                      ('wall_left', 0, -1.0, +1), ('wall_right', 0, 1.0, -1)):
+        u, v = ((0.0, 0.8), span) if axis == 0 else (span, (0.0, 0.8))
+        gltf.add_object(name, rect_geometry(axis, value, facing, u, v), white)
+
+    def height(x, z):
+        return POOL_WATER_Y + POOL_WAVE * (math.sin(5.0 * x + 1.0) * math.cos(4.0 * z)
+                                           + 0.6 * math.sin(7.0 * z - 3.0 * x))
+
+    def gradient(x, z):
+        return (POOL_WAVE * (5.0 * math.cos(5.0 * x + 1.0) * math.cos(4.0 * z) - 1.8 * math.cos(7.0 * z - 3.0 * x)),
+                POOL_WAVE * (-4.0 * math.sin(5.0 * x + 1.0) * math.sin(4.0 * z) + 4.2 * math.cos(7.0 * z - 3.0 * x)))
+    g = Geometry()
+    g.heightfield(span, span, 48, height, gradient)
+    gltf.add_object('water', g, water)
+    ceiling_light(gltf, 0.3, 1.9, (0.35, -0.3), light)
+    eye, target = [0.0, 2.3, 1.5], [0.0, 0.0, -0.1]
+    gltf.add_camera(translation=eye, yfov=0.75, rotation=look_at_quaternion(eye, target))
+    return gltf
+
+
 def png_rgb(width, height, pixel):
     """PNG bytes of an 8-bit RGB image; pixel(x, y) -> (r, g, b)."""
     raw = b''.join(b'\x00' + bytes(c for x in range(width) for c in pixel(x, y)) for y in range(height))
@@ -567,8 +625,8 @@ def city():
     return gltf
 
 
-SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace, 'city': city}
-DEFAULT_SCENES = ['caustic', 'cornell', 'door', 'furnace']  # city is large: written on request
+SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace, 'pool': pool, 'city': city}
+DEFAULT_SCENES = ['caustic', 'cornell', 'door', 'furnace', 'pool']  # city is large: written on request
 
 
 def main():
