@@ -28,7 +28,7 @@ TEST(Furnace, PmcHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0
 }  // namespace
 TEST(Furnace, Bdpt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "bdpt"); }
 TEST(Furnace, Mmlt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "mmlt"); }
-// ERPT in path space: energy quanta and lens perturbations (erpt.cpp).
+// ERPT in path space: energy quanta and lens perturbations (energy_chains.cpp).
 TEST(Furnace, Erpt) { mlt_test::check_furnace(mlt_test::scene_path("furnace.gltf"), 2.0, 256, 64, "erpt"); }
 TEST(Furnace, ErptHighAlbedo) { mlt_test::check_furnace(mlt_test::furnace_scene(0.9, 0.5), 5.0, 256, 256, "erpt"); }
 // Veach's MLT over whole paths (mlt.h): bidirectional seeds, both mutation

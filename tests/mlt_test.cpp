@@ -96,7 +96,7 @@ TEST(Mlt, BidirectionalRatiosAreReciprocal) {
 }
 
 // The caustic perturbation's evaluation along a caustic path's own light
-// direction retraces that path (mlt.h mv_caustic_eval): on the caustic
+// direction retraces that path (mlt_perturb.h mv_caustic_eval): on the caustic
 // scene, every seed path E D S+ L lands on its own y1 (1e-3 of the scene's
 // size) at its own film point (1e-2 px), and its light-tracing weight has the
 // colour of f (1e-3 of the largest channel: the two differ by scalar factors).
@@ -128,7 +128,7 @@ TEST(Mlt, CausticPerturbationRetracesItsPath) {
     EXPECT_EQ(other, 0u);
 }
 
-// The multi-chain perturbation's ratio (mlt.h mv_mchain) is F(y)/F(x) in its
+// The multi-chain perturbation's ratio (mlt_perturb.h mv_mchain) is F(y)/F(x) in its
 // coordinates with F recomputed from scratch for each path
 // (kernels/tests/mlt_test.cl mchain_scratch: everything after X evaluated on
 // the path itself, so the vertex after X sees that path's X: its BSDF toward
@@ -297,7 +297,7 @@ TEST(Mlt, DoorChainsMove) {
 }
 
 // PMC-ERPT's adaptation over the lens perturbation's three sizes (lens.h,
-// erpt.cpp; Lai et al. 2007), for erpt and mlt in the furnace: the weights
+// energy_chains.cpp; Lai et al. 2007), for erpt and mlt in the furnace: the weights
 // are recorded per generation, each set sums to 1 with the floor (0.02)
 // held, they move away from the uniform start, and the image keeps the
 // furnace value (2; 2%: a 24x24 image at 512 evaluations per pixel spreads by

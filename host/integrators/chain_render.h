@@ -77,7 +77,7 @@ double next_path_weight(double w, double cost_paths, double cost_primary, double
 
 RenderStats render_pssmlt(RenderContext& ctx, Film& film);  // also --integrator mmlt
 RenderStats render_pmc(RenderContext& ctx, Film& film);
-RenderStats render_erpt(RenderContext& ctx, Film& film);  // path-space ERPT, lens perturbations (erpt.cpp)
-RenderStats render_mlt(RenderContext& ctx, Film& film);   // Veach MLT: bidirectional mutation, lens perturbation (erpt.cpp)
+RenderStats render_erpt(RenderContext& ctx, Film& film);  // path-space ERPT, lens perturbations (energy_chains.cpp)
+RenderStats render_mlt(RenderContext& ctx, Film& film);   // Veach MLT: bidirectional mutation, lens perturbation (energy_chains.cpp)
 
 }  // namespace mlt

@@ -1,4 +1,4 @@
-// energy_chains.h: the energy-chain driver of path-space chains (erpt.cpp):
+// energy_chains.h: the energy-chain driver of path-space chains (energy_chains.cpp):
 // erpt and mlt run on it alone, pmc runs its generations among those of its
 // primary-sample chains (--pmc-paths, pmc.cpp). One generation: seeds, then chains started in
 // proportion to the seeds' energies (docs/erpt.md, docs/mlt.md).

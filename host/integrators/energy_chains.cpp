@@ -1,4 +1,4 @@
-// erpt.cpp: energy redistribution path tracing in path space (Cline, Talbot
+// energy_chains.cpp: energy redistribution path tracing in path space (Cline, Talbot
 // and Egbert 2005) with Veach's lens perturbation; kernels/integrators/
 // lens.h derives the measure and the acceptance, docs/erpt.md the rest.
 //
@@ -85,7 +85,7 @@ EnergyChains mlt_chains_config(const RenderContext& ctx) {
         if (l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL)
             throw InputError(who + ": the scene has an environment or distant light, which mlt's path space "
                              "does not hold yet (use pt, bdpt, mmlt or erpt)");
-    // kernels/integrators/mlt.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
+    // kernels/integrators/mlt_path.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
     if (ctx.settings.max_depth > 64)
         throw InputError(who + " holds paths of at most 65 vertices: --max-depth 64 at most (got " +
                          std::to_string(ctx.settings.max_depth) + ")");

@@ -1,0 +1,131 @@
+/* mlt_seed.h: the seeds of mlt's chains, BDPT samples replayed into a
+ * chain's slot (mlt.h). */
+#ifndef MLT_MLT_SEED_H
+#define MLT_MLT_SEED_H
+#include "mlt_path.h"
+
+/* Seed candidate `pix` of a generation: a length K (P(K)), one camera walk
+ * z1 .. zK from a film point in the pixel and one light walk w0 .. w_{K-1}
+ * from a light point, and every split j of them: camera prefix z1 .. zj,
+ * connected to w_{K-j-1} .. w0 (j = K: zK is on an emitter; j = 0: the
+ * camera sees w_{K-1}, wherever on the film). Split j builds
+ * path x_j with balance weight p_j / sum p, so its share of the estimate is
+ * R(x_j) / n (mv_ratio, P_s = 1/n); the energy is the sum over the splits
+ * over P(K), and one x_j is kept in a (ordered y1 .. yK), picked with
+ * probability proportional to its share. Film density 1 in its pixel. 0 if
+ * none. Deterministic in r, so a chain can replay it. The kept path is a
+ * view over the two walks (no third copy: private memory is scarce on GPUs). */
+static inline int mv_assemble(const Scene* s, const BdVertex* z, int nz, const BdVertex* w, int nw, int K, int j,
+                              PathView* a, float2* u, uint* rays) {
+    int ns = K - j;
+    if (j > nz || ns > nw) return 0;
+    a->x = 0; a->z = z; a->w = w;  /* y_i = w[K - i] for i > j: the light walk reversed */
+    a->l = j; a->na = 0; a->m = j + 1; a->K = K;
+    a->fl_l = j >= 1 ? z[j - 1].flags : 0;
+    a->fl_r = ns >= 1 ? w[ns - 1].flags : 0;
+    if (j == 0) {
+        /* light tracing: the camera sees y1 */
+        if (K > 1) a->fl_r = 0;
+        BdVertex b = pv_get(a, 1);
+        if (!(mv_camera_jacobian(s, &b, u) > 0.0f)) return 0;
+        return bd_visible(s, b.p, b.ng, s->info->camera.position.xyz, (float3)(0.0f), rays);
+    }
+    if (ns == 0) {
+        if (!bd_nonzero(z[K - 1].le)) return 0;
+        a->fl_l = PV_LIGHT;
+        return 1;
+    }
+    /* the connection y_j -- y_{j+1}: both scatter smoothly there */
+    a->fl_l = 0;
+    if (j < K - 1) a->fl_r = 0;
+    BdVertex c = pv_get(a, j), b = pv_get(a, j + 1);
+    return bd_visible(s, c.p, c.ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays);
+}
+
+static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVertex* w, PathView* a, float2* u,
+                            int* Kout, float3* col_pick, uint* rays) {
+    Camera c = s->info->camera;
+    int kmax = mv_maxv(s);
+    float4 q = mv_rand(r);
+    /* K: geometric (short paths carry most light) mixed with uniform (so long ones are seeded too) */
+    float Q = MV_SEED_Q, norm = (1.0f - pow(Q, (float)kmax)) / (1.0f - Q);
+    int K = 1;
+    float pk = 1.0f;
+    if (q.z < 0.8f) {
+        float t = q.x * norm;
+        while (K < kmax && t >= pk) { t -= pk; pk *= Q; ++K; }
+    } else {
+        K = 1 + min((int)(q.x * (float)kmax), kmax - 1);
+        pk = pow(Q, (float)(K - 1));
+    }
+    float prob = 0.8f * pk / norm + 0.2f / (float)kmax;
+    *Kout = K;
+    /* the camera walk */
+    float4 f = mv_rand(r);
+    *u = (float2)((float)(pix % c.width) + f.x, (float)(pix / c.width) + f.y);
+    int nz = 0, nw = 0;
+    {
+        float3 o, d = camera_ray(c, u->x, u->y, &o);
+        Hit h;
+        ++*rays;
+        if (scene_intersect(s, o, d, INFINITY, &h)) {
+            z[0] = mv_hit(s, &h, o, d);
+            nz = 1;
+            while (nz < K) {
+                float3 wo = normalize((nz >= 2 ? z[nz - 2].p : c.position.xyz) - z[nz - 1].p);
+                if (!mv_scatter(s, &z[nz - 1], wo, r, &z[nz], rays)) break;
+                ++nz;
+            }
+        }
+    }
+    /* the light walk (K vertices serve the split j = 0) */
+    if (mv_light_point(s, r, &w[0])) {
+        nw = 1;
+        while (nw < K) {
+            int ok;
+            if (nw == 1) ok = mv_light_step(s, &w[0], r, &w[1], rays);
+            else ok = mv_scatter(s, &w[nw - 1], normalize(w[nw - 2].p - w[nw - 1].p), r, &w[nw], rays);
+            if (!ok) break;
+            ++nw;
+        }
+    }
+    float sum = 0.0f, n = (float)(K + 1);
+    int pick = -1;
+    float4 g = mv_rand(r);
+    float2 uc = *u;  /* the camera walk's film point (splits j >= 1) */
+    for (int j = 0; j <= K; ++j) {
+        float2 uj = uc;
+        if (!mv_assemble(s, z, nz, w, nw, K, j, a, &uj, rays)) continue;
+        float3 col;
+        float e = mv_ratio(s, a, 0, K + 1, 1.0f, &col) / (n * prob);
+        if (!(e > 0.0f) || !isfinite(e)) continue;
+        sum += e;
+        if (g.x * sum < e) {
+            pick = j;
+            *col_pick = col;
+        }
+    }
+    if (pick < 0) return 0.0f;
+    /* the kept split again, viewed by a */
+    *u = uc;
+    mv_assemble(s, z, nz, w, nw, K, pick, a, u, rays);
+    return sum;
+}
+
+/* Candidate pix's seed (mv_seed, from the same numbers r) written into a
+ * slot's vertices xv; returns its length K (0: no seed path). */
+static inline int mv_seed_into(const Scene* s, int pix, MvRng* r, BdVertex* z, __global LightVertex* xv, float2* u,
+                               uint* rays) {
+    BdVertex w[MV_MAX_VERTS];
+    PathView a;
+    int K = 0;
+    float3 col;
+    if (!(mv_seed(s, pix, r, z, w, &a, u, &K, &col, rays) > 0.0f)) return 0;
+    for (int i = 1; i <= K; ++i) {
+        BdVertex v = pv_get(&a, i);
+        xv[i - 1] = mv_pack(&v);
+    }
+    return K;
+}
+
+#endif
