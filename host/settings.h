@@ -46,7 +46,7 @@ struct RenderSettings {
                                        // an eighth of the image width; "none": no film steps)
     int chain_length = 0;              // pmc, erpt, mlt: mutations per chain (L; 0: pmc 256, erpt 64, mlt 256)
     int seeds_per_chain = 0;           // pmc, erpt, mlt: seed paths per generation per chain started (0: 256, 4, 16)
-    int manifold = 1;                  // mlt (and pmc's mlt chains): the manifold perturbation for E S+ D S+ L paths
+    int manifold = 0;                  // mlt (and pmc's mlt chains): the manifold perturbation for E S+ D S+ L paths
                                        // (1, in place of the multi-chain one), also for E D S+ L (2, in place of
                                        // the caustic one); 0 none
     double perturb_share = 0.5;        // mlt: probability of a perturbation (lens or caustic) for a path one can

@@ -103,7 +103,7 @@ static const char* kUsage =
     "  --manifold MODE       mlt (and pmc's mlt chains): manifold perturbations (walks on the specular manifold,\n"
     "                        Jakob and Marschner 2012): on, for caustics seen through glass or in mirrors\n"
     "                        (E S+ D S+ L) instead of the multi-chain perturbation; all, also for caustics seen\n"
-    "                        directly (E D S+ L) instead of the caustic perturbation; off [on]\n"
+    "                        directly (E D S+ L) instead of the caustic perturbation; off [off]\n"
     "  --perturb-share P     mlt: probability of a perturbation (lens, caustic or multi-chain) for a path one can\n"
     "                        move, else a bidirectional mutation; 0: bidirectional alone, 1: perturbations alone [0.5]\n"
     "  --weight-floor W      pmc: least weight of a mutation kind [0.02]\n"
