@@ -407,6 +407,7 @@ int run_bench(const BenchSettings& b) {
                         erpt, sizeof(PathState));
             double mlt_mps = 0, mlt_bidir_mps = 0, mlt_lens_mps = 0, mlt_acc[2] = {0, 0};
             MltBench mf;
+            double mf_proposals_s = 0, mf_walks_s = 0;  // the manifold perturbation's rates (mlt --manifold all)
             size_t mlt_bytes = 0;
             bool has_sky = false;
             for (const Light& l : s.lights) has_sky |= l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL;
@@ -424,11 +425,12 @@ int run_bench(const BenchSettings& b) {
                             mlt_mps, mlt_acc[0], mlt_acc[1], mlt_bidir_mps, mlt_bytes);
                 // the manifold perturbation on every path it can serve (E S* D S+ L), caustics seen directly included
                 mf = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5, 2);
+                mf_proposals_s = mf.proposed[4] / std::max(1e-9, mf.seconds);
+                mf_walks_s = mf.walks / std::max(1e-9, mf.seconds);
                 if (mf.walks > 0)
                     std::printf("mlt --manifold all: %.3g mutations/s; manifold perturbation %.3g proposals/s, accepted "
                                 "%.3f; %.3g walks/s, %.3f converged, %.2f Newton steps a walk\n",
-                                mf.mps, mf.proposed[4] / std::max(1e-9, mf.seconds), mf.acceptance[4],
-                                mf.walks / std::max(1e-9, mf.seconds), mf.converged, mf.mean_steps);
+                                mf.mps, mf_proposals_s, mf.acceptance[4], mf_walks_s, mf.converged, mf.mean_steps);
                 else
                     std::printf("mlt --manifold all: no path the manifold perturbation serves (E S* D S+ L on an area light)\n");
             } else {
@@ -447,8 +449,8 @@ int run_bench(const BenchSettings& b) {
                << ", \"mlt_acceptance\": {\"bidirectional\": " << mlt_acc[0] << ", \"lens\": " << mlt_acc[1]
                << "}, \"mlt_bytes_per_chain\": " << mlt_bytes
                << ", \"mlt_manifold\": {\"mutations_per_s\": " << mf.mps << ", \"proposals_per_s\": "
-               << mf.proposed[4] / std::max(1e-9, mf.seconds) << ", \"acceptance\": " << mf.acceptance[4]
-               << ", \"walks_per_s\": " << mf.walks / std::max(1e-9, mf.seconds) << ", \"walks_converged\": "
+               << mf_proposals_s << ", \"acceptance\": " << mf.acceptance[4]
+               << ", \"walks_per_s\": " << mf_walks_s << ", \"walks_converged\": "
                << mf.converged << ", \"mean_newton_steps\": " << mf.mean_steps << "}"
                << ", \"mmlt_mutations_per_s\": " << mm.fused_mps << ", \"mmlt_bytes_per_chain\": " << mm.bytes_per_chain
                << ", \"mmlt_stage_ms\": {\"mutate\": " << mm.stage_ms[0] << ", \"evaluate\": " << mm.stage_ms[1]

@@ -84,6 +84,20 @@ static inline float mvm_det(const MfVertex* c, int m2) {
     return isfinite(d) ? d : 0.0f;
 }
 
+/* mf_walk of chain c onto `target` (ending on surface light_id), counted:
+ * walks[0] made, walks[1] converged, *steps their Newton steps, and the rays
+ * each step traced (m2 + 1). */
+static inline int mvm_walk(const Scene* s, MfVertex* c, int m2, float3 target, float tol, int light_id, uint* walks,
+                           uint* steps, uint* rays) {
+    int it = 0;
+    ++walks[0];
+    int ok = mf_walk(s, c, m2, target, tol, light_id, &it);
+    *steps += (uint)it;
+    *rays += (uint)it * (uint)(m2 + 1);
+    walks[1] += ok ? 1u : 0u;
+    return ok;
+}
+
 /* One manifold move of the path X (length K = m1 + m2 + 2; flags of its
  * camera vertices in xv, which x and its proposals share) to film point v:
  * X's own chain (mvm_own; *tx its |det T|), the camera retraced through X's
@@ -113,23 +127,12 @@ static inline int mvm_move(const Scene* s, const __global LightVertex* xv, const
     z[m1].flags = 0;
     /* from D' toward X's first specular vertex, walked onto L */
     if (!mvm_chain(s, z[m1].p, z[m1].ng, cx[1].p, X, m1, m2, cy, rays)) return 0;
-    int it = 0;
-    ++walks[0];
-    int ok = mf_walk(s, cy, m2, L.p, tol, light_id, &it);
-    *steps += (uint)it;
-    *rays += (uint)it * (uint)(m2 + 1);
-    if (!ok) return 0;
-    ++walks[1];
+    if (!mvm_walk(s, cy, m2, L.p, tol, light_id, walks, steps, rays)) return 0;
     if (!(mvm_det(cy, m2) > 0.0f)) return 0;
     /* from X's D toward the new first specular vertex, onto L: X's vertices again */
     MfVertex cb[MF_MAX_SPEC + 2];
     if (!mvm_chain(s, D.p, D.ng, cy[1].p, X, m1, m2, cb, rays)) return 0;
-    ++walks[0];
-    int ob = mf_walk(s, cb, m2, L.p, tol, light_id, &it);
-    *steps += (uint)it;
-    *rays += (uint)it * (uint)(m2 + 1);
-    if (!ob) return 0;
-    ++walks[1];
+    if (!mvm_walk(s, cb, m2, L.p, tol, light_id, walks, steps, rays)) return 0;
     for (int i = 1; i <= m2; ++i)
         if (length(cb[i].p - cx[i].p) > 1e-3f * sr) return 0;
     /* the new specular vertices as the scene's */
@@ -185,9 +188,8 @@ static inline float mv_manifold(const Scene* s, const __global LightVertex* xv, 
     float sr = s->info->scene_center.w;
     for (int i = 1; i < K; ++i)
         if (length(zb[i - 1].p - pv_get(&xs, i).p) > 1e-3f * sr) return 0.0f;
-    PathView xb = *y;
+    PathView xb = *y;  /* x as the reverse move rebuilt it */
     xb.z = zb;
-    xb.fl_r = xv[K - 1].pad0;
     float Lb, Fb = luminance(mv_colour(s, &xb, &Lb));
     if (!(Fb > 0.0f) || !isfinite(Fb)) return 0.0f;
     float a = Fy / Fx * exp(*Ly - Lx) * (ty / tx);
