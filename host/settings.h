@@ -22,6 +22,7 @@ struct RenderSettings {
     int max_depth = 64;                // bounces (docs/design.md: the door needs 32+)
     int rr_depth = 3;                  // Russian roulette from this bounce on
     std::string sampler;               // pt, bdpt: "sobol" (default when empty) or "independent"
+    bool mnee = false;                 // pt: manifold next-event estimation (kernels/integrators/mnee.h)
     uint32_t seed = 1;
     int width = 0, height = 0;
     bool progress = true;

@@ -190,6 +190,8 @@ TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
         {base + "--integrator erpt --perturb-share 0.5", {"--perturb-share", "erpt"}},
         {base + "--integrator bdpt --manifold on", {"--manifold", "bdpt"}},
         {base + "--integrator mlt --manifold yes", {"--manifold", "yes"}},
+        {base + "--integrator bdpt --mnee on", {"--mnee", "bdpt"}},
+        {base + "--mnee yes", {"--mnee", "yes"}},
         {base + "--integrator bdpt --hybrid 0.5", {"--hybrid", "bdpt"}},
         {base + "--integrator pssmlt --sampler sobol", {"--sampler", "pssmlt"}},
         {base + "--integrator mmlt --weight-floor 0.1", {"--weight-floor", "mmlt"}},

@@ -305,6 +305,9 @@ TEST_P(ClosedForm, BlockByBlock) {
     // the caustic one (E D S S L here)
     const bool manifold = in == "mlt+manifold";
     if (manifold) in = "mlt";
+    // "pt+mnee": pt with manifold next-event estimation (mnee.h): E D S S L by a connection
+    const bool mnee = in == "pt+mnee";
+    if (mnee) in = "pt";
     if (c.light == SUN && in == "mlt") GTEST_SKIP() << "mlt refuses distant lights (issue 25)";
     mlt_test::ensure_tmp_dir();
     // other processes write the same scene at once: each its own file, renamed over the shared name
@@ -320,6 +323,7 @@ TEST_P(ClosedForm, BlockByBlock) {
     RenderSettings st;
     st.integrator = in;
     st.manifold = manifold ? 2 : 0;
+    st.mnee = mnee;
     // the mirror case's paths have two bounces, the slab's three (E D S S L); none has four, and the
     // slab's next paths (a reflection inside it or off its underside and back) have five
     st.max_depth = 4;
@@ -330,7 +334,7 @@ TEST_P(ClosedForm, BlockByBlock) {
     if (in == "mlt") st.chain_length = 32;
     // through the slab the path tracers find the light by BSDF sampling alone: 4 times their budget
     // (at 8 per pixel pt and bdpt rejected 5% and not 3%)
-    if (c.slab && (in == "pt" || in == "bdpt")) st.spp *= 4;
+    if (c.slab && (in == "pt" || in == "bdpt") && !mnee) st.spp *= 4;
     std::vector<std::vector<double>> blocks;
     auto t0 = std::chrono::steady_clock::now();
     for (int k = 0; k < K; ++k) {
@@ -367,10 +371,14 @@ INSTANTIATE_TEST_SUITE_P(Plane, ClosedForm,
                          });
 
 // The manifold perturbation where it works: the plane lit through the slab (E D S S L, an area light;
-// the mirror's light is a point, which no perturbation of mlt reconnects through a mirror).
+// the mirror's light is a point, which no perturbation of mlt reconnects through a mirror); and
+// manifold next-event estimation, which connects the plane to the light through both faces.
 INSTANTIATE_TEST_SUITE_P(Manifold, ClosedForm,
                          ::testing::Combine(::testing::Values(ClosedCase{"slab", AREA, false, false, true}),
-                                            ::testing::Values("mlt+manifold")),
-                         [](const auto& info) { return std::string(std::get<0>(info.param).name) + "_mlt_manifold"; });
+                                            ::testing::Values("mlt+manifold", "pt+mnee")),
+                         [](const auto& info) {
+                             std::string in = std::get<1>(info.param);
+                             return std::string(std::get<0>(info.param).name) + "_" + (in == "pt+mnee" ? "pt_mnee" : "mlt_manifold");
+                         });
 
 }  // namespace

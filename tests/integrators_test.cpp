@@ -198,6 +198,10 @@ TEST_P(Converges, BlockByBlockToTheReference) {
         st.pmc_paths = integ.substr(4);
         integ = "pmc";
     }
+    if (integ == "pt+mnee") {  // manifold next-event estimation (mnee.h): on the glass sphere its walks
+        st.mnee = true;        // often fail, so BSDF sampling keeps part of E D S S L: the partition is tested
+        integ = "pt";
+    }
     st.integrator = integ;
     Runs x = render_runs(ls, st, w, h);
     double own = std::max(x.image_var / K, ref_mean_var * REF_SPP / (K * x.uniform_spp));
@@ -224,6 +228,7 @@ std::vector<ConvergeCase> converge_cases() {
         for (const char* integ :
              {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "pmc+erpt", "pmc+mlt", "erpt", "mlt", "mlt:0", "mlt:1"})
             v.push_back({scene, integ});
+    v.push_back({"caustic", "pt+mnee"});
     return v;
 }
 

@@ -65,6 +65,8 @@ static const char* kUsage =
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
+    "  --mnee MODE           pt: manifold next-event estimation, lights reached through smooth refractions\n"
+    "                        (caustics under or behind glass and water; Hanika et al. 2015): on or off [off]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
     "                        (mpirun -np N mlt render ...: N ranks render one image, rank 0 writes it; docs/mpi.md)\n"
@@ -274,6 +276,7 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
         {"--energy-quantum", {"pmc", "erpt", "mlt"}},
         {"--perturb-share", {"mlt", "pmc"}},
         {"--manifold", {"mlt", "pmc"}},
+        {"--mnee", {"pt"}},
         {"--weight-floor", {"pmc"}},
         {"--jump-cap", {"pmc"}},
         {"--adapt-rate", {"pmc", "erpt", "mlt"}},
@@ -334,6 +337,11 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--max-depth") st.max_depth = (int)parse_int(a, next(), 0, 100000);
         else if (a == "--rr-depth") st.rr_depth = (int)parse_int(a, next(), 0, 100000);
         else if (a == "--sampler") st.sampler = next();
+        else if (a == "--mnee") {
+            std::string v = next();
+            if (v != "on" && v != "off") usage_error("--mnee expects on or off (got '" + v + "')");
+            st.mnee = v == "on";
+        }
         else if (a == "--seed") st.seed = (uint32_t)parse_int(a, next(), 0, 4294967295.0);
         else if (a == "--device") st.devices = next();
         else if (a == "--width") st.width = (int)parse_int(a, next(), 1, 16384);

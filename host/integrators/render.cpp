@@ -163,6 +163,7 @@ struct SampleShared {
     std::atomic<unsigned long long> next_sample{0};
     std::atomic<unsigned long long> done_samples{0};  // per-pixel samples merged into the film
     std::atomic<unsigned long long> rays{0};
+    std::atomic<unsigned long long> mnee_tries{0}, mnee_found{0};  // pt --mnee: connections tried, found
     std::atomic<bool> stop{false};
     unsigned long long target = 0;  // 0: until time or interrupt
     double time_limit = 0;
@@ -189,7 +190,8 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
     }
     size_t npix = (size_t)s.camera.width * s.camera.height;
     Buffer film = dev.alloc(npix * 3 * sizeof(float), nullptr, "film");
-    Buffer rays = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
+    // the ray counter, then pt --mnee's two counters (pt.cl)
+    Buffer rays = dev.alloc(3 * sizeof(cl_uint), nullptr, "ray counter");
     SamplePass pass = integ.make(dev, gs, prog, film, rays);
     {
         std::lock_guard<std::mutex> lk(sh.mu);
@@ -203,14 +205,16 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
     auto flush = [&] {
         if (!pending) return;
         dev.read(film, host.data(), host.size() * sizeof(float));
-        cl_uint r = 0;
-        dev.read(rays, &r, sizeof r);
+        cl_uint r[3] = {0, 0, 0};
+        dev.read(rays, r, sizeof r);
         dev.fill_zero(film);
         dev.fill_zero(rays);
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.film->add(host);
         sh.done_samples += pending;
-        sh.rays += r;
+        sh.rays += r[0];
+        sh.mnee_tries += r[1];
+        sh.mnee_found += r[2];
         pending = 0;
         last_flush = Clock::now();
     };
@@ -314,6 +318,14 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     std::ostringstream o;
     o << "  \"spp\": " << sh.done_samples.load() << ",\n  \"devices\": " << ctx.devices.size();
     if (sh.scratch_bytes) o << ",\n  \"scratch_bytes\": " << sh.scratch_bytes;
+    if (ctx.settings.mnee) {
+        unsigned long long tries = sh.mnee_tries.load(), found = sh.mnee_found.load();
+        o << ",\n  \"mnee\": {\"tried\": " << tries << ", \"found\": " << found << "}";
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "mnee: %llu connections through refractions tried, %llu found (%.1f%%)\n", tries, found,
+                      tries ? 100.0 * (double)found / (double)tries : 0.0);
+        rs.extra_text += buf;
+    }
     rs.extra_json = o.str();
     return rs;
 }
@@ -328,6 +340,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     SampleIntegrator pt;
     pt.name = "pt";
     pt.program = "integrators/pt.cl";
+    if (ctx.settings.mnee) pt.defines = " -DPT_MNEE";
     pt.make = [&](Device& dev, const GpuScene& gs, Program& prog, Buffer& film_buf, Buffer& rays) {
         cl_kernel k = prog.kernel("pt");
         size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;

@@ -141,12 +141,21 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
     return 1;
 }
 
+/* (included whatever PT_MNEE says: the host's include resolver inlines each file once, ignoring #if) */
+#include "mnee.h"
+
 /* Radiance estimate C(u) for the camera ray through film position (fx, fy);
- * adds the number of rays cast to *rays. */
+ * adds the number of rays cast to *rays. With PT_MNEE, manifold next-event
+ * estimation beside NEE at every non-delta vertex (mnee.h). */
 static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy, uint* rays) {
     const __global SceneInfo* info = s->info;
     PtWalk w = pt_start(s, fx, fy);
     float3 L = (float3)(0.0f);
+#ifdef PT_MNEE
+    MneeTrack mt;
+    mt.depth = -1;
+    mt.k = 0;
+#endif
     for (int depth = 0;; ++depth) {
         Hit hit;
         ++*rays;
@@ -165,15 +174,27 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         /* Emission found by the BSDF-sampled ray; emitters are one-sided (the
          * side their normals face), matching sample_light. */
         float3 le = material_emission(s, &sf);
-        if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f)
-            L += w.beta * le * pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
+        if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
+            float we = pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
+#ifdef PT_MNEE
+            if (w.prev_delta && sf.emitter >= 0) we *= mnee_bsdf_weight(s, &mt, sf.emitter, sf.p, rays);
+#endif
+            L += w.beta * le * we;
+        }
         if (depth >= info->max_depth) break;
         PtVertex v = pt_vertex(s, &sf, wo_w);
         LightSample ls;
         float3 f;
         L += w.beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
+#ifdef PT_MNEE
+        mnee_track_vertex(s, &mt, &sf, &v, depth);
+        L += w.beta * pt_mnee(s, smp, base, depth, sf.p, &v, rays);
+#endif
         BsdfSample bs;
         if (!pt_continue(s, smp, base, depth, sf.p, &v, &w, &bs)) break;
+#ifdef PT_MNEE
+        mnee_track_scatter(s, &mt, &sf, &v, &bs);
+#endif
     }
     return L;
 }

@@ -1,0 +1,251 @@
+/* mnee.h: manifold next-event estimation for pt (--mnee on; Hanika, Droske
+ * and Fascione 2015, "Manifold Next Event Estimation"). At a non-delta
+ * vertex x, the light point y next-event estimation picks (the same three
+ * numbers) is also reached through the smooth refractive surfaces the
+ * segment x-y crosses: those crossings (the paper's seed) name the chain's
+ * surfaces, the chain traced from x toward the first of them is walked on
+ * its manifold with x fixed until its last segment meets the light's plane
+ * at y (manifold.h's Newton steps through T_1, the end on the plane: a small
+ * light seen through glass is missed by most first guesses), then the path
+ * is traced from x by the delta lobes and must end on the same light within
+ * MNEE_ROOT of y. Its contribution is
+ *   f(x) |cos| prod(delta throughputs) Le (dw/dA)(x <- y) / p_A(y),
+ * dw/dA the solid angle at x per area at y through the chain (manifold.h
+ * mf_dw_da: the generalised geometric term without x's cosine).
+ *
+ * Unbiased by partition, not by MIS: M(x, y, light) below is deterministic,
+ * so every path X = x s_1 .. s_k y is either the one M returns for its own
+ * ends (I(X) = 1: MNEE's) or not (I(X) = 0). A BSDF-sampled path reaching a
+ * light through refractions from its last non-delta vertex x runs M on its
+ * own ends and counts only if M returns another chain or none; so a root M
+ * misses (a second solution, a solve that fails) is still found by BSDF
+ * sampling, and none is counted twice. Chains with a reflection, a mirror or
+ * a thin sheet are never M's: BSDF sampling keeps them all. What is left of
+ * bias is M's tolerance: its path ends within MNEE_ROOT of y, not at y. */
+#ifndef MLT_MNEE_H
+#define MLT_MNEE_H
+#include "manifold_scene.h"
+
+#define MNEE_MAX_SPEC 4     /* refractions between x and the light, at most */
+#define MNEE_MAX_ITER 16    /* the walk's steps, at most (fewer than manifold.h's: a walk that has not
+                               converged by then rarely does, and every connection pays for it) */
+#define MNEE_TOL 1e-5f      /* the walk ends within this fraction of the scene radius of y */
+#define MNEE_ROOT 1e-3f     /* a traced chain ends within this fraction of the scene radius of y; two
+                               chains are one root when every vertex is within it */
+
+/* A light point for MNEE: sample_light's pick and triangle point for the same numbers, area lights only
+ * (without its one-sided test of the straight segment: the chain's last segment decides). */
+static inline int mnee_light_point(const Scene* s, float u_pick, float u1, float u2, int* light, float3* y, float* pdf_a) {
+    if (s->info->num_lights == 0) return 0;
+    int li = pick_light(s, u_pick);
+    const __global Light* l = s->lights + li;
+    if (l->type != LIGHT_AREA || !(l->area > 0.0f)) return 0;
+    float2 b = sample_triangle(u1, u2);
+    *y = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
+    *light = li;
+    *pdf_a = l->pmf / l->area;
+    return *pdf_a > 0.0f;
+}
+
+/* Traces x (c[0]) through c[1 .. k]'s surfaces toward q (manifold.h mf_retrace) into w, the end
+ * w[k+1] where the last segment meets the plane of light l (whatever lies between: the walk's end
+ * moves on that plane, a light seen through glass being missed by most first guesses). */
+static inline int mnee_retrace(const Scene* s, const MfVertex* c, int k, const __global Light* l, float3 q, MfVertex* w) {
+    w[0] = c[0];
+    float3 d = normalize(q - c[0].p);
+    for (int i = 1; i <= k; ++i) {
+        if (!mf_trace_scene(s, w[i - 1].p, d, i == 1 ? 0 : &w[i - 1], &w[i]) || w[i].id != c[i].id) return 0;
+        w[i].refract = 1;
+        if (!mf_scatter(&w[i], d, &d)) return 0;
+    }
+    float3 n = l->axis.xyz;
+    float dn = dot(d, n), t = dot(l->p0.xyz - w[k].p, n) / dn;
+    if (!(dn < 0.0f) || !(t > 0.0f) || !isfinite(t)) return 0;  /* toward the emitting side */
+    MfVertex* e = w + k + 1;
+    float3 e1 = l->p1.xyz - l->p0.xyz, e2 = l->p2.xyz - l->p0.xyz, z = (float3)(0.0f);
+    e->p = w[k].p + d * t;
+    e->n = e->ng = n;
+    e->dpdu = normalize(e1);
+    e->dpdv = normalize(e2 - e->dpdu * dot(e2, e->dpdu));
+    e->dndu = e->dndv = z;
+    e->ior = 1.0f; e->refract = 0; e->id = -2; e->prim = -1;
+    return 1;
+}
+/* The walk of manifold.h mf_walk with mnee_retrace's end: Newton steps of the end toward y through
+ * T_1, a step that does not bring it closer halved, a success doubling the next (up to 1), at most
+ * MNEE_MAX_ITER, done within tol. */
+static inline int mnee_walk(const Scene* s, const MfVertex* c, int k, const __global Light* l, float3 y, float tol,
+                            MfVertex* v, int* iters) {
+    MfVertex next[MNEE_MAX_SPEC + 2];
+    *iters = 0;
+    if (!mnee_retrace(s, c, k, l, c[1].p, v)) return 0;
+    float err = length(v[k + 1].p - y), beta = 1.0f;
+    int it = 0;
+    while (err > tol) {
+        if (it >= MNEE_MAX_ITER || beta < MF_MIN_STEP) break;
+        ++it;
+        float3 q;
+        if (!mf_step(v, k, y, beta, &q)) break;
+        if (mnee_retrace(s, v, k, l, q, next)) {
+            float e = length(next[k + 1].p - y);
+            if (e < err) {
+                for (int i = 0; i <= k + 1; ++i) v[i] = next[i];
+                err = e;
+                beta = fmin(1.0f, 2.0f * beta);
+                continue;
+            }
+        }
+        beta *= 0.5f;
+    }
+    *iters = it + 1;
+    return err <= tol;
+}
+
+/* M(x, y, light): the specular chain from x (point, geometric normal) to the light point y, traced;
+ * w[0 .. k+1] its vertices (w[k+1] on the light), *T the product of the refractions' delta
+ * throughputs and the light's emission toward the chain, *dwda its dw/dA at x. Returns k >= 1, or 0
+ * if the segment x-y crosses no refractive surface, crosses anything else, needs more than max_spec
+ * refractions; -1 if the walk or the trace fails. */
+static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, float3 y, int max_spec, MfVertex* w,
+                            float3* T, float* dwda, uint* rays) {
+    const __global SceneInfo* info = s->info;
+    float sr = info->scene_center.w;
+    MfVertex c[MNEE_MAX_SPEC + 2];
+    float3 z = (float3)(0.0f);
+    float3 d = y - x;
+    float dist = length(d);
+    if (!(dist > 0.0f)) return 0;
+    d /= dist;
+    /* x off its surface toward y: the chain's first ray leaves from there */
+    c[0].p = offset_ray_origin(x, dot(d, x_ng) > 0.0f ? x_ng : -x_ng, sr);
+    c[0].ng = x_ng; c[0].n = x_ng;
+    c[0].dpdu = c[0].dpdv = c[0].dndu = c[0].dndv = z;
+    c[0].ior = 1.0f; c[0].refract = 0; c[0].id = -1; c[0].prim = -1;
+    /* the seed: the straight segment's crossings, each a smooth refraction */
+    int k = 0;
+    for (;;) {
+        MfVertex h;
+        ++*rays;
+        if (!mf_trace_scene(s, c[k].p, d, &c[k], &h)) break;
+        if (dot(h.p - x, d) >= dist * (1.0f - 1e-4f)) break;  /* at or past the light point */
+        int refract = 0;
+        if (!mf_material_specular(s, h.id, &refract) || !refract) return 0;
+        if (++k > max_spec) return 0;
+        c[k] = h;
+    }
+    if (k == 0) return 0;
+    /* the chain traced from x through the crossings' surfaces toward the first, then walked until
+     * its last segment meets the light's plane at y */
+    MfVertex v[MNEE_MAX_SPEC + 2];
+    const __global Light* l = s->lights + light;
+    int it = 0;
+    int ok = mnee_walk(s, c, k, l, y, MNEE_TOL * sr, v, &it);
+    *rays += (uint)(it * k);
+    if (!ok) return -1;
+    /* the path itself: from x toward s_1 by the delta lobes */
+    float3 thr = (float3)(1.0f);
+    w[0] = c[0];
+    d = normalize(v[1].p - w[0].p);
+    for (int i = 1; i <= k + 1; ++i) {
+        float3 o = offset_ray_origin(w[i - 1].p, dot(d, w[i - 1].ng) > 0.0f ? w[i - 1].ng : -w[i - 1].ng, sr);
+        Hit hit;
+        ++*rays;
+        if (!scene_intersect(s, o, d, INFINITY, &hit)) return -1;
+        Surface sf = surface_at(s, &hit, o, d);
+        mf_vertex_at(s, &hit, o, d, &w[i]);
+        if (i == k + 1) {
+            if (sf.emitter != light || !(dot(d, sf.ng) < 0.0f) || length(w[i].p - y) > MNEE_ROOT * sr) return -1;
+            thr *= material_emission(s, &sf);
+            break;
+        }
+        if (w[i].id != v[i].id) return -1;
+        BsdfParams bp = material_params(s, &sf);
+        float3 t, b;
+        make_frame(sf.ns, &t, &b);
+        float3 wi;
+        float3 rho = bsdf_delta(&bp, to_local(-d, t, b, sf.ns), 1, &wi);
+        if (!(max3(rho) > 0.0f)) return -1;
+        float3 dn = normalize(from_local(wi, t, b, sf.ns));
+        if (dot(dn, sf.ng) * dot(d, sf.ng) <= 0.0f) return -1;  /* a refraction crosses the surface */
+        thr *= rho;
+        d = dn;
+    }
+    float j = mf_dw_da(w, k);
+    if (!(j > 0.0f) || !isfinite(j) || !(max3(thr) > 0.0f)) return -1;
+    *T = thr;
+    *dwda = j;
+    return k;
+}
+
+/* MNEE at vertex v (surface point p, depth `depth`) from the bounce's light numbers at `base`:
+ * the factor the path's throughput multiplies (0 if none). rays: the ray counter, then the
+ * connections tried (the segment crossed refractions only) and found (pt.cl). */
+static inline float3 pt_mnee(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v, uint* rays) {
+    float3 zero = (float3)(0.0f);
+    int max_spec = min(MNEE_MAX_SPEC, s->info->max_depth - depth - 1);
+    if (max_spec < 1 || v->bp.delta) return zero;
+    int light;
+    float3 y;
+    float pdf_a;
+    if (!mnee_light_point(s, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
+                          sampler_get(smp, base + DIM_LIGHT_V), &light, &y, &pdf_a))
+        return zero;
+    MfVertex w[MNEE_MAX_SPEC + 2];
+    float3 T;
+    float j;
+    int k = mnee_path(s, p, v->ng, light, y, max_spec, w, &T, &j, rays);
+    if (k < 0) ++rays[1];
+    if (k <= 0) return zero;
+    rays[1]++;
+    rays[2]++;
+    float3 d = normalize(w[1].p - p);
+    float3 wi = to_local(d, v->t, v->b, v->n);
+    float side = dot(d, v->ng) * dot(v->wo_w, v->ng);
+    if (!(wi.z * v->wo.z > 0.0f ? side > 0.0f : side < 0.0f)) return zero;
+    float3 f = bsdf_eval(&v->bp, v->wo, wi);
+    return f * T * (fabs(wi.z) * j / pdf_a);
+}
+
+/* What BSDF sampling needs to tell MNEE's paths from its own: the last
+ * non-delta vertex (where pt_mnee ran) and the refractions since. */
+typedef struct {
+    float3 x, x_ng;
+    int depth;        /* x's; -1: no such vertex, or the chain since holds more than refractions */
+    int k;
+    float3 s[MNEE_MAX_SPEC];
+} MneeTrack;
+
+static inline void mnee_track_vertex(const Scene* s, MneeTrack* m, const Surface* sf, const PtVertex* v, int depth) {
+    if (!v->bp.delta) {
+        m->x = sf->p;
+        m->x_ng = v->ng;
+        m->depth = depth;
+        m->k = 0;
+    }
+}
+/* After BSDF sampling at a delta vertex: a refraction of a solid dielectric extends the chain. */
+static inline void mnee_track_scatter(const Scene* s, MneeTrack* m, const Surface* sf, const PtVertex* v, const BsdfSample* bs) {
+    if (!v->bp.delta || m->depth < 0) return;
+    int refract = 0;
+    int transmit = bs->wi.z * v->wo.z < 0.0f;
+    if (!mf_material_specular(s, sf->material, &refract) || !refract || !transmit || m->k >= MNEE_MAX_SPEC) {
+        m->depth = -1;
+        return;
+    }
+    m->s[m->k++] = sf->p;
+}
+/* Weight of emission at light point q (light `light`) found by BSDF sampling: 0 if it is MNEE's path. */
+static inline float mnee_bsdf_weight(const Scene* s, const MneeTrack* m, int light, float3 q, uint* rays) {
+    if (m->depth < 0 || m->k < 1) return 1.0f;
+    int max_spec = min(MNEE_MAX_SPEC, s->info->max_depth - m->depth - 1);
+    MfVertex w[MNEE_MAX_SPEC + 2];
+    float3 T;
+    float j;
+    if (mnee_path(s, m->x, m->x_ng, light, q, max_spec, w, &T, &j, rays) != m->k) return 1.0f;
+    float tol = MNEE_ROOT * s->info->scene_center.w;
+    for (int i = 0; i < m->k; ++i)
+        if (length(w[i + 1].p - m->s[i]) > tol) return 1.0f;
+    return 0.0f;
+}
+
+#endif
