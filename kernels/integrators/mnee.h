@@ -20,8 +20,13 @@
  * own ends and counts only if M returns another chain or none; so a root M
  * misses (a second solution, a solve that fails) is still found by BSDF
  * sampling, and none is counted twice. Chains with a reflection, a mirror or
- * a thin sheet are never M's: BSDF sampling keeps them all. What is left of
- * bias is M's tolerance: its path ends within MNEE_ROOT of y, not at y. */
+ * a thin sheet, or a normal-mapped refractor (its derivatives are not the
+ * walk's) are never M's: BSDF sampling keeps them all. What is left of bias
+ * is M's tolerance: its path ends within MNEE_ROOT of y, not at y, and the
+ * BSDF side reruns M from that end, so where M(x, y) and M(x, y') differ (a
+ * crossing's silhouette, a fold's basins) a path can be counted by both or
+ * neither. Scenes with alpha blending (a stochastic test per ray: M and the
+ * BSDF path would see different scenes) do not get MNEE (render.cpp). */
 #ifndef MLT_MNEE_H
 #define MLT_MNEE_H
 #include "manifold_scene.h"
@@ -130,6 +135,9 @@ static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, fl
         if (dot(h.p - x, d) >= dist * (1.0f - 1e-4f)) break;  /* at or past the light point */
         int refract = 0;
         if (!mf_material_specular(s, h.id, &refract) || !refract) return 0;
+#ifdef HAS_NORMAL_MAPS
+        if (s->materials[h.id].normal_tex >= 0) return 0;  /* not in the walk's derivatives (manifold_scene.h) */
+#endif
         if (++k > max_spec) return 0;
         c[k] = h;
     }
