@@ -190,7 +190,7 @@ TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
         {base + "--integrator erpt --perturb-share 0.5", {"--perturb-share", "erpt"}},
         {base + "--integrator bdpt --manifold on", {"--manifold", "bdpt"}},
         {base + "--integrator mlt --manifold yes", {"--manifold", "yes"}},
-        {base + "--integrator bdpt --mnee on", {"--mnee", "bdpt"}},
+        {base + "--integrator mlt --mnee on", {"--mnee", "mlt"}},
         {base + "--mnee yes", {"--mnee", "yes"}},
         {base + "--integrator bdpt --hybrid 0.5", {"--hybrid", "bdpt"}},
         {base + "--integrator pssmlt --sampler sobol", {"--sampler", "pssmlt"}},

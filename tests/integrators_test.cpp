@@ -198,9 +198,12 @@ TEST_P(Converges, BlockByBlockToTheReference) {
         st.pmc_paths = integ.substr(4);
         integ = "pmc";
     }
-    if (integ == "pt+mnee") {  // manifold next-event estimation (mnee.h): on the glass sphere its walks
-        st.mnee = true;        // often fail, so BSDF sampling keeps part of E D S S L: the partition is tested
-        integ = "pt";
+    // "pt+mnee", "bdpt+mnee": manifold next-event estimation (mnee.h). On the glass sphere most of its
+    // connections fail, so the other strategies keep part of the paths it could own: the partition
+    // is tested there; on the pool (E S D S L through a water surface) nearly all succeed.
+    if (integ.size() > 5 && integ.compare(integ.size() - 5, 5, "+mnee") == 0) {
+        st.mnee = true;
+        integ = integ.substr(0, integ.size() - 5);
     }
     st.integrator = integ;
     Runs x = render_runs(ls, st, w, h);
@@ -228,7 +231,8 @@ std::vector<ConvergeCase> converge_cases() {
         for (const char* integ :
              {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "pmc+erpt", "pmc+mlt", "erpt", "mlt", "mlt:0", "mlt:1"})
             v.push_back({scene, integ});
-    v.push_back({"caustic", "pt+mnee"});
+    for (const char* scene : {"caustic", "pool"})
+        for (const char* integ : {"pt+mnee", "bdpt+mnee"}) v.push_back({scene, integ});
     return v;
 }
 

@@ -65,8 +65,8 @@ static const char* kUsage =
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
-    "  --mnee MODE           pt: manifold next-event estimation, lights reached through smooth refractions\n"
-    "                        (caustics under or behind glass and water; Hanika et al. 2015): on or off [off]\n"
+    "  --mnee MODE           pt, bdpt: manifold next-event estimation, lights reached through smooth\n"
+    "                        refractions (caustics under or behind glass and water; Hanika et al. 2015): on or off [off]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
     "                        (mpirun -np N mlt render ...: N ranks render one image, rank 0 writes it; docs/mpi.md)\n"
@@ -276,7 +276,7 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
         {"--energy-quantum", {"pmc", "erpt", "mlt"}},
         {"--perturb-share", {"mlt", "pmc"}},
         {"--manifold", {"mlt", "pmc"}},
-        {"--mnee", {"pt"}},
+        {"--mnee", {"pt", "bdpt"}},
         {"--weight-floor", {"pmc"}},
         {"--jump-cap", {"pmc"}},
         {"--adapt-rate", {"pmc", "erpt", "mlt"}},

@@ -318,7 +318,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     std::ostringstream o;
     o << "  \"spp\": " << sh.done_samples.load() << ",\n  \"devices\": " << ctx.devices.size();
     if (sh.scratch_bytes) o << ",\n  \"scratch_bytes\": " << sh.scratch_bytes;
-    if (integ.defines.find("PT_MNEE") != std::string::npos) {
+    if (integ.defines.find("_MNEE") != std::string::npos) {
         unsigned long long tries = sh.mnee_tries.load(), found = sh.mnee_found.load();
         o << ",\n  \"mnee\": {\"tried\": " << tries << ", \"found\": " << found << "}";
         char buf[160];
@@ -336,17 +336,20 @@ int sampler_mode(const std::string& name) {
     throw InputError("--sampler '" + name + "': expected sobol or independent");
 }
 
+// MNEE's partition needs the connection and the other strategies to see one scene: a stochastic
+// alpha test (BLEND) draws afresh per ray, so there --mnee is left off, with a word (mnee.h).
+bool mnee_blocked_by_alpha(const Scene& s) {
+    bool blend = false;
+    for (const auto& m : s.materials) blend |= (m.flags & MATF_ALPHA_BLEND) != 0;
+    if (blend) std::fprintf(stderr, "mlt: warning: --mnee on left off: the scene has alpha-blended surfaces (stochastic)\n");
+    return blend;
+}
+
 RenderStats render_pt(RenderContext& ctx, Film& film) {
     SampleIntegrator pt;
     pt.name = "pt";
     pt.program = "integrators/pt.cl";
-    // MNEE's partition needs the connection and the BSDF path to see one scene: a stochastic alpha
-    // test (BLEND) draws afresh per ray, so there MNEE is left off, with a word (mnee.h)
-    bool blend = false;
-    for (const auto& m : ctx.scene.materials) blend |= (m.flags & MATF_ALPHA_BLEND) != 0;
-    if (ctx.settings.mnee && blend)
-        std::fprintf(stderr, "mlt: warning: --mnee on left off: the scene has alpha-blended surfaces (stochastic)\n");
-    if (ctx.settings.mnee && !blend) pt.defines = " -DPT_MNEE";
+    if (ctx.settings.mnee && !mnee_blocked_by_alpha(ctx.scene)) pt.defines = " -DPT_MNEE";
     pt.make = [&](Device& dev, const GpuScene& gs, Program& prog, Buffer& film_buf, Buffer& rays) {
         cl_kernel k = prog.kernel("pt");
         size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;

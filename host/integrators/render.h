@@ -125,6 +125,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
 int sampler_mode(const std::string& name);
 
 RenderStats render_pt(RenderContext& ctx, Film& film);
+bool mnee_blocked_by_alpha(const Scene& s);  // --mnee cannot run here (alpha blending), said on stderr
 RenderStats render_bdpt(RenderContext& ctx, Film& film);
 
 // Renders with settings.integrator; dispatches to the integrators.

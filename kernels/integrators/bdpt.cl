@@ -16,18 +16,22 @@ __kernel void bdpt(SCENE_PARAMS, __global float* film, __global LightVertex* lve
     uint pix = first_pixel + id;
     float px = (float)(pix % (uint)w), py = (float)(pix / (uint)w);
     int box = info->filter_radius <= 0.5f;
-    uint rays = 0;
+    uint rays[3] = {0u, 0u, 0u};  /* rays cast; with BD_MNEE the connections tried and found (mnee.h) */
     float3 sum = (float3)(0.0f);
     __global LightVertex* lv = lverts + (size_t)id * (size_t)max(1, info->max_depth);
     for (uint k = 0; k < spp; ++k) {
         Sampler smp = sampler_pixel(seed, 0x62647074u, pix, first_sample + k, sampler);
-        int nl = bd_light_walk(&s, &smp, lv, film, &rays);
+        int nl = bd_light_walk(&s, &smp, lv, film, rays);
         float fx = px + sampler_get(&smp, 0), fy = py + sampler_get(&smp, 1);
-        float3 c = bd_camera_walk(&s, &smp, fx, fy, lv, nl, &rays);
+        float3 c = bd_camera_walk(&s, &smp, fx, fy, lv, nl, rays);
         if (!(c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f) || !isfinite(c.x + c.y + c.z)) continue;
         if (box) sum += c;
         else if (bd_nonzero(c)) film_splat(film, info, fx, fy, c);
     }
     if (box && bd_nonzero(sum)) film_splat(film, info, px + 0.5f, py + 0.5f, sum);
-    atomic_add(ray_count, rays);
+    atomic_add(ray_count, rays[0]);
+#ifdef BD_MNEE
+    atomic_add(ray_count + 1, rays[1]);
+    atomic_add(ray_count + 2, rays[2]);
+#endif
 }

@@ -36,6 +36,8 @@
 #include "film.h"
 #include "sampler.h"
 #include "scene.h"
+/* (included whatever BD_MNEE says: the host's include resolver inlines each file once, ignoring #if) */
+#include "mnee.h"
 
 /* Which paths this program estimates (a partition of path space, so two
  * programs can share an image: mmlt --hybrid): 0 all; 1 only paths with no
@@ -44,6 +46,9 @@
 #define PATH_CLASS 0
 #endif
 static inline int bd_keep(int spec) { return PATH_CLASS == 0 || (PATH_CLASS == 1 ? !spec : spec); }
+#if defined(BD_MNEE) && PATH_CLASS != 0
+#error "BD_MNEE estimates paths with delta scattering for every class: build it with PATH_CLASS 0"
+#endif
 
 static inline float bd_mis(float x) { return x * x; }
 
@@ -58,6 +63,7 @@ typedef struct {
     float3 le;                 /* camera vertices: emission toward wo (0 if none) */
     int emitter;               /* camera vertices: light index of the emitter hit, or -1 */
     int spec;                  /* a delta lobe was sampled on its subpath before it */
+    int material;              /* the surface's material (-1 once packed: the camera walk uses it, connections do not) */
 } BdVertex;
 
 /* pt's frame normal at v seen from direction w (opaque and thin surfaces face w). */
@@ -138,6 +144,7 @@ static inline BdVertex bd_vertex(const Scene* s, const Hit* h, float3 o, float3 
     v.flags = 0;
     v.spec = 0;
     v.emitter = sf.emitter;
+    v.material = sf.material;
     float3 le = material_emission(s, &sf);
     v.le = dot(v.wo, sf.ng) > 0.0f ? le : (float3)(0.0f);  /* one-sided emitters, as pt */
     return v;
@@ -283,6 +290,7 @@ static inline int bd_light_start(const Scene* s, Sampler* smp, BdWalk* w) {
         w->o = offset_ray_origin(q, n, s->info->scene_center.w);
         emit = cos_l * MLT_INV_PI / l->area;
         direct = 1.0f / l->area;
+
         le = area_light_radiance(s, l, b);
     }
 #ifdef HAS_ENV_LIGHT
@@ -398,6 +406,27 @@ static inline float3 bd_nee(const Scene* s, Sampler* smp, const BdVertex* z, int
     return bd_visible(s, z->p, z->ng, ls.lp, ls.ln, rays) ? c : (float3)(0.0f);
 }
 
+#ifdef BD_MNEE
+/* Manifold next-event estimation at camera vertex z_i (mnee.h) from NEE's numbers, for the paths
+ * E S+ x S+ L alone: x the camera's first non-delta vertex, seen through delta scattering (i >= 2).
+ * Of bdpt's strategies only s = 0 builds those (x is their one non-delta vertex: no connection,
+ * no light tracing through the camera's delta vertices), so the partition of mnee.h is between
+ * the two: s = 0 weighs MNEE's own paths 0 (bd_camera_walk) and MNEE takes no MIS weight. Paths
+ * E x S+ L stay with light tracing, which finds a caustic seen directly far better.
+ * rays: three counters (mnee.h). */
+static inline float3 bd_mnee(const Scene* s, Sampler* smp, const BdVertex* z, int i, uint* rays) {
+    float3 zero = (float3)(0.0f), c, d;
+    int D = s->info->max_depth;
+    if (z->bp.delta || i + 1 > D) return zero;
+    int k = mnee_connect(s, z->p, z->ng, sampler_get(smp, bd_dim(BD_CONNECT, 0)), sampler_get(smp, bd_dim(BD_CONNECT, 1)),
+                         sampler_get(smp, bd_dim(BD_CONNECT, 2)), &c, &d, rays);
+    if (k < 1 || i + k > D) return zero;
+    float fwd, rev;
+    float3 f = bd_eval(z, z->wo, d, &fwd, &rev);
+    return z->beta * f * c * fabs(dot(z->ns, d));
+}
+#endif
+
 /* s, t >= 2: connects camera vertex z with light vertex y (visibility included). */
 static inline float3 bd_connect(const Scene* s, const BdVertex* z, const BdVertex* y, int mis, uint* rays) {
     if (!bd_keep(z->spec | y->spec)) return (float3)(0.0f);
@@ -484,6 +513,7 @@ static inline BdVertex bd_unpack(LightVertex lv) {
     v.spec = (lv.flags & LV_SPEC) != 0;
     v.le = (float3)(0.0f);
     v.emitter = -1;
+    v.material = -1;
     return v;
 }
 static inline void bd_store(__global LightVertex* out, const BdVertex* v) { *out = bd_pack(v); }
@@ -507,6 +537,7 @@ static inline int bd_light_walk(const Scene* s, Sampler* smp, __global LightVert
         if (!scene_intersect(s, w.o, w.d, INFINITY, &hit)) break;
         BdVertex y = bd_vertex(s, &hit, w.o, w.d);
         bd_arrive(&w, &y, hit.t);
+
         /* y_j with the camera: s = j + 1, t = 1, depth j. */
         float fx, fy;
         float3 c = bd_to_camera(s, &y, 1, &fx, &fy, rays);
@@ -515,6 +546,7 @@ static inline int bd_light_walk(const Scene* s, Sampler* smp, __global LightVert
         if (j >= D) break;
         int i = BD_EMIT_DIMS + BD_BOUNCE_DIMS * (j - 1);
         if (!bd_scatter(s, smp, i, &y, 1, &w)) break;
+
         if (!bd_roulette(s, smp, bd_dim(BD_LIGHT, i + 3), j - 1, max3(w.beta) / b0, &w)) break;
     }
     return kept;
@@ -528,6 +560,11 @@ static inline float3 bd_camera_walk(const Scene* s, Sampler* smp, float fx, floa
     BdWalk w = bd_camera_start(s, fx, fy);
     float3 L = (float3)(0.0f);
     BdVertex z;
+#ifdef BD_MNEE
+    MneeTrack mt;  /* the first non-delta vertex, if the camera saw it through delta vertices, and the refractions since */
+    mnee_track_start(&mt);
+    int through_delta = 1;
+#endif
     for (int i = 1;; ++i) {
         Hit hit;
         ++*rays;
@@ -538,15 +575,33 @@ static inline float3 bd_camera_walk(const Scene* s, Sampler* smp, float fx, floa
         z = bd_vertex(s, &hit, w.o, w.d);
         bd_arrive(&w, &z, hit.t);
         /* z_i: t = i + 1. s = 0 has depth i - 1, s = 1 depth i, y_j depth i + j. */
-        L += bd_emitter_hit(s, &z, i == 1, 1);
+        float3 e = bd_emitter_hit(s, &z, i == 1, 1);
+#ifdef BD_MNEE
+        if (bd_nonzero(e) && z.emitter >= 0 && mnee_owns(s, &mt, 0, z.emitter, z.p, rays)) e = (float3)(0.0f);
+#endif
+        L += e;
         if (i > D) break;
         L += bd_nee(s, smp, &z, 1, rays);
+#ifdef BD_MNEE
+        if (!z.bp.delta) {
+            if (through_delta && i >= 2) {
+                mnee_track_x(&mt, z.p, z.ng);
+                L += bd_mnee(s, smp, &z, i, rays);
+            } else {
+                mnee_track_start(&mt);
+            }
+            through_delta = 0;
+        }
+#endif
         for (int j = 0; j < nl && i + j + 1 <= D; ++j) {
             BdVertex y = bd_load(lv + j);
             L += bd_connect(s, &z, &y, 1, rays);
         }
         int k = BD_BOUNCE_DIMS * (i - 1);
         if (!bd_scatter(s, smp, k, &z, 0, &w)) break;
+#ifdef BD_MNEE
+        if (z.bp.delta) mnee_track_delta(s, &mt, z.material, z.p, dot(w.d, z.ng) * dot(z.wo, z.ng) < 0.0f);
+#endif
         if (!bd_roulette(s, smp, bd_dim(BD_CAMERA, k + 3), i - 1, max3(w.beta), &w)) break;
     }
     return L;

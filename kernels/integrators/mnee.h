@@ -1,4 +1,4 @@
-/* mnee.h: manifold next-event estimation for pt (--mnee on; Hanika, Droske
+/* mnee.h: manifold next-event estimation for pt and bdpt (--mnee on; Hanika, Droske
  * and Fascione 2015, "Manifold Next Event Estimation"). At a non-delta
  * vertex x, the light point y next-event estimation picks (the same three
  * numbers) is also reached through the smooth refractive surfaces the
@@ -12,6 +12,10 @@
  *   f(x) |cos| prod(delta throughputs) Le (dw/dA)(x <- y) / p_A(y),
  * dw/dA the solid angle at x per area at y through the chain (manifold.h
  * mf_dw_da: the generalised geometric term without x's cosine).
+ *
+ * pt runs it at every non-delta vertex (path.h pt_mnee), bdpt at the camera's
+ * first non-delta vertex when delta vertices alone lie before it (bdpt.h
+ * bd_mnee: its other strategies build E x S+ L well by light tracing).
  *
  * Unbiased by partition, not by MIS: M(x, y, light) below is deterministic,
  * so every path X = x s_1 .. s_k y is either the one M returns for its own
@@ -32,8 +36,9 @@
 #include "manifold_scene.h"
 
 #define MNEE_MAX_SPEC 4     /* refractions between x and the light, at most */
-#define MNEE_MAX_ITER 16    /* the walk's steps, at most (fewer than manifold.h's: a walk that has not
+#define MNEE_MAX_ITER 10    /* the walk's steps, at most (fewer than manifold.h's: a walk that has not
                                converged by then rarely does, and every connection pays for it) */
+#define MNEE_MIN_STEP (1.0f / 64.0f)  /* a walk whose step halves below this fails */
 #define MNEE_TOL 1e-5f      /* the walk ends within this fraction of the scene radius of y */
 #define MNEE_ROOT 1e-3f     /* a traced chain ends within this fraction of the scene radius of y; two
                                chains are one root when every vertex is within it */
@@ -87,7 +92,7 @@ static inline int mnee_walk(const Scene* s, const MfVertex* c, int k, const __gl
     float err = length(v[k + 1].p - y), beta = 1.0f;
     int it = 0;
     while (err > tol) {
-        if (it >= MNEE_MAX_ITER || beta < MF_MIN_STEP) break;
+        if (it >= MNEE_MAX_ITER || beta < MNEE_MIN_STEP) break;
         ++it;
         float3 q;
         if (!mf_step(v, k, y, beta, &q)) break;
@@ -185,75 +190,71 @@ static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, fl
     return k;
 }
 
-/* MNEE at vertex v (surface point p, depth `depth`) from the bounce's light numbers at `base`:
- * the factor the path's throughput multiplies (0 if none). rays: the ray counter, then the
- * connections tried (the segment crossed refractions only) and found (pt.cl). */
-static inline float3 pt_mnee(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v, uint* rays) {
-    float3 zero = (float3)(0.0f);
-    int max_spec = min(MNEE_MAX_SPEC, s->info->max_depth - depth - 1);
-    if (max_spec < 1 || v->bp.delta) return zero;
+/* The connection at x (point, geometric normal; a non-delta vertex) from the three light numbers:
+ * *c the factor f(x)-less contribution T Le dw/dA / p_A toward unit direction *d (0 if none);
+ * k the refractions. rays: the ray counter, then the connections tried (the segment crossed
+ * refractions only) and found (pt.cl, bdpt.cl). */
+static inline int mnee_connect(const Scene* s, float3 x, float3 x_ng, float u_pick, float u1, float u2, float3* c, float3* d,
+                               uint* rays) {
     int light;
     float3 y;
     float pdf_a;
-    if (!mnee_light_point(s, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
-                          sampler_get(smp, base + DIM_LIGHT_V), &light, &y, &pdf_a))
-        return zero;
+    if (!mnee_light_point(s, u_pick, u1, u2, &light, &y, &pdf_a)) return 0;
     MfVertex w[MNEE_MAX_SPEC + 2];
     float3 T;
     float j;
-    int k = mnee_path(s, p, v->ng, light, y, max_spec, w, &T, &j, rays);
-    if (k < 0) ++rays[1];
-    if (k <= 0) return zero;
+    int k = mnee_path(s, x, x_ng, light, y, MNEE_MAX_SPEC, w, &T, &j, rays);
+    if (k == 0) return 0;
     rays[1]++;
+    if (k < 0) return 0;
     rays[2]++;
-    float3 d = normalize(w[1].p - p);
-    float3 wi = to_local(d, v->t, v->b, v->n);
-    float side = dot(d, v->ng) * dot(v->wo_w, v->ng);
-    if (!(wi.z * v->wo.z > 0.0f ? side > 0.0f : side < 0.0f)) return zero;
-    float3 f = bsdf_eval(&v->bp, v->wo, wi);
-    return f * T * (fabs(wi.z) * j / pdf_a);
+    *d = normalize(w[1].p - x);
+    *c = T * (j / pdf_a);
+    return k;
 }
 
-/* What BSDF sampling needs to tell MNEE's paths from its own: the last
- * non-delta vertex (where pt_mnee ran) and the refractions since. */
+/* What the other strategies need to tell MNEE's paths from their own: the
+ * last non-delta vertex x (where MNEE ran) and the refractions between it and
+ * the light. A subpath from the camera adds them in order; one from the
+ * light adds them from the light end and names x last. */
 typedef struct {
     float3 x, x_ng;
-    int depth;        /* x's; -1: no such vertex, or the chain since holds more than refractions */
+    int open;         /* 1: x is set and every vertex since has been a refraction (at most MNEE_MAX_SPEC) */
     int k;
     float3 s[MNEE_MAX_SPEC];
 } MneeTrack;
 
-static inline void mnee_track_vertex(const Scene* s, MneeTrack* m, const Surface* sf, const PtVertex* v, int depth) {
-    if (!v->bp.delta) {
-        m->x = sf->p;
-        m->x_ng = v->ng;
-        m->depth = depth;
-        m->k = 0;
-    }
+static inline void mnee_track_start(MneeTrack* m) { m->open = 0; m->k = 0; }
+/* A non-delta vertex: x, the chain empty. */
+static inline void mnee_track_x(MneeTrack* m, float3 p, float3 ng) {
+    m->x = p;
+    m->x_ng = ng;
+    m->open = 1;
+    m->k = 0;
 }
-/* After BSDF sampling at a delta vertex: a refraction of a solid dielectric extends the chain. */
-static inline void mnee_track_scatter(const Scene* s, MneeTrack* m, const Surface* sf, const PtVertex* v, const BsdfSample* bs) {
-    if (!v->bp.delta || m->depth < 0) return;
+/* A delta vertex (point p of `material`) the path crossed (transmit) or reflected off: a smooth
+ * solid dielectric's refraction extends the chain; anything else closes it. */
+static inline void mnee_track_delta(const Scene* s, MneeTrack* m, int material, float3 p, int transmit) {
     int refract = 0;
-    int transmit = bs->wi.z * v->wo.z < 0.0f;
-    if (!mf_material_specular(s, sf->material, &refract) || !refract || !transmit || m->k >= MNEE_MAX_SPEC) {
-        m->depth = -1;
+    if (!mf_material_specular(s, material, &refract) || !refract || !transmit || m->k >= MNEE_MAX_SPEC) {
+        m->open = 0;
         return;
     }
-    m->s[m->k++] = sf->p;
+    m->s[m->k++] = p;
 }
-/* Weight of emission at light point q (light `light`) found by BSDF sampling: 0 if it is MNEE's path. */
-static inline float mnee_bsdf_weight(const Scene* s, const MneeTrack* m, int light, float3 q, uint* rays) {
-    if (m->depth < 0 || m->k < 1) return 1.0f;
-    int max_spec = min(MNEE_MAX_SPEC, s->info->max_depth - m->depth - 1);
+/* 1 if the path from x through the chain to light point q (light `light`) is MNEE's: the
+ * connection, run on the path's own ends, returns this chain (s[0] nearest x unless
+ * from_light: then s[0] nearest the light). The other strategies weigh such a path 0. */
+static inline int mnee_owns(const Scene* s, const MneeTrack* m, int from_light, int light, float3 q, uint* rays) {
+    if (!m->open || m->k < 1) return 0;
     MfVertex w[MNEE_MAX_SPEC + 2];
     float3 T;
     float j;
-    if (mnee_path(s, m->x, m->x_ng, light, q, max_spec, w, &T, &j, rays) != m->k) return 1.0f;
+    if (mnee_path(s, m->x, m->x_ng, light, q, MNEE_MAX_SPEC, w, &T, &j, rays) != m->k) return 0;
     float tol = MNEE_ROOT * s->info->scene_center.w;
     for (int i = 0; i < m->k; ++i)
-        if (length(w[i + 1].p - m->s[i]) > tol) return 1.0f;
-    return 0.0f;
+        if (length(w[i + 1].p - m->s[from_light ? m->k - 1 - i : i]) > tol) return 0;
+    return 1;
 }
 
 #endif

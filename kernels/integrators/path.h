@@ -144,6 +144,23 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
 /* (included whatever PT_MNEE says: the host's include resolver inlines each file once, ignoring #if) */
 #include "mnee.h"
 
+#ifdef PT_MNEE
+/* MNEE at vertex v (surface point p, depth `depth`) from the bounce's light numbers at `base`
+ * (NEE's): the factor the path's throughput multiplies (0 if none, or if the path would pass
+ * max_depth). rays: three counters (mnee.h). */
+static inline float3 pt_mnee(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v, uint* rays) {
+    float3 zero = (float3)(0.0f), c, d;
+    if (v->bp.delta || depth + 2 > s->info->max_depth) return zero;
+    int k = mnee_connect(s, p, v->ng, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
+                         sampler_get(smp, base + DIM_LIGHT_V), &c, &d, rays);
+    if (k < 1 || depth + k + 1 > s->info->max_depth) return zero;
+    float3 wi = to_local(d, v->t, v->b, v->n);
+    float side = dot(d, v->ng) * dot(v->wo_w, v->ng);
+    if (!(wi.z * v->wo.z > 0.0f ? side > 0.0f : side < 0.0f)) return zero;
+    return bsdf_eval(&v->bp, v->wo, wi) * c * fabs(wi.z);
+}
+#endif
+
 /* Radiance estimate C(u) for the camera ray through film position (fx, fy);
  * adds the number of rays cast to *rays. With PT_MNEE, manifold next-event
  * estimation beside NEE at every non-delta vertex (mnee.h). */
@@ -153,8 +170,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
     float3 L = (float3)(0.0f);
 #ifdef PT_MNEE
     MneeTrack mt;
-    mt.depth = -1;
-    mt.k = 0;
+    mnee_track_start(&mt);
 #endif
     for (int depth = 0;; ++depth) {
         Hit hit;
@@ -177,7 +193,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
             float we = pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
 #ifdef PT_MNEE
-            if (w.prev_delta && sf.emitter >= 0) we *= mnee_bsdf_weight(s, &mt, sf.emitter, sf.p, rays);
+            if (w.prev_delta && sf.emitter >= 0 && mnee_owns(s, &mt, 0, sf.emitter, sf.p, rays)) we = 0.0f;
 #endif
             L += w.beta * le * we;
         }
@@ -187,13 +203,13 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         float3 f;
         L += w.beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
 #ifdef PT_MNEE
-        mnee_track_vertex(s, &mt, &sf, &v, depth);
+        if (!v.bp.delta) mnee_track_x(&mt, sf.p, v.ng);
         L += w.beta * pt_mnee(s, smp, base, depth, sf.p, &v, rays);
 #endif
         BsdfSample bs;
         if (!pt_continue(s, smp, base, depth, sf.p, &v, &w, &bs)) break;
 #ifdef PT_MNEE
-        mnee_track_scatter(s, &mt, &sf, &v, &bs);
+        if (v.bp.delta) mnee_track_delta(s, &mt, sf.material, sf.p, bs.wi.z * v.wo.z < 0.0f);
 #endif
     }
     return L;
