@@ -408,22 +408,33 @@ static inline float3 bd_nee(const Scene* s, Sampler* smp, const BdVertex* z, int
 
 #ifdef BD_MNEE
 /* Manifold next-event estimation at camera vertex z_i (mnee.h) from NEE's numbers, for the paths
- * E S+ x S+ L alone: x the camera's first non-delta vertex, seen through delta scattering (i >= 2).
- * Of bdpt's strategies only s = 0 builds those (x is their one non-delta vertex: no connection,
- * no light tracing through the camera's delta vertices), so the partition of mnee.h is between
- * the two: s = 0 weighs MNEE's own paths 0 (bd_camera_walk) and MNEE takes no MIS weight. Paths
- * E x S+ L stay with light tracing, which finds a caustic seen directly far better.
+ * x S+ L whose camera prefix starts with a delta vertex (z_1) and has no two non-delta vertices
+ * in a row (E S+ D S+ L, E S D S D S S L, ...). Of bdpt's strategies only s = 0 builds those: a
+ * connection needs two adjacent non-delta vertices, light tracing a non-delta z_1, NEE a
+ * non-delta vertex before the light. So the partition of mnee.h is between the two: s = 0 weighs
+ * MNEE's own paths 0 (bd_camera_walk) and MNEE takes no MIS weight. Paths with another strategy
+ * (E x S+ L, a caustic seen directly) stay with bdpt's MIS, which finds them far better.
  * rays: three counters (mnee.h). */
 static inline float3 bd_mnee(const Scene* s, Sampler* smp, const BdVertex* z, int i, uint* rays) {
     float3 zero = (float3)(0.0f), c, d;
+    float pdf_a, pl_dwda;
     int D = s->info->max_depth;
     if (z->bp.delta || i + 1 > D) return zero;
     int k = mnee_connect(s, z->p, z->ng, sampler_get(smp, bd_dim(BD_CONNECT, 0)), sampler_get(smp, bd_dim(BD_CONNECT, 1)),
-                         sampler_get(smp, bd_dim(BD_CONNECT, 2)), &c, &d, rays);
+                         sampler_get(smp, bd_dim(BD_CONNECT, 2)), &c, &d, &pdf_a, &pl_dwda, rays);
     if (k < 1 || i + k > D) return zero;
     float fwd, rev;
     float3 f = bd_eval(z, z->wo, d, &fwd, &rev);
-    return z->beta * f * c * fabs(dot(z->ns, d));
+    return z->beta * f * c * (fabs(dot(z->ns, d)) * mnee_mis(pdf_a, fwd, pl_dwda));
+}
+/* s = 0's weight of emission at camera vertex z reached through the chain mt tracks from x (the
+ * vertex mz): 1 - mnee_mis if MNEE owns the path (bd_mnee), else 1. */
+static inline float bd_mnee_s0_weight(const Scene* s, const MneeTrack* mt, const BdVertex* mz, const BdVertex* z, uint* rays) {
+    float3 d;
+    float pdf_a, pl_dwda, fwd, rev;
+    if (z->emitter < 0 || !mnee_owns(s, mt, z->emitter, z->p, &d, &pdf_a, &pl_dwda, rays)) return 1.0f;
+    bd_eval(mz, mz->wo, d, &fwd, &rev);
+    return 1.0f - mnee_mis(pdf_a, fwd, pl_dwda);
 }
 #endif
 
@@ -561,9 +572,10 @@ static inline float3 bd_camera_walk(const Scene* s, Sampler* smp, float fx, floa
     float3 L = (float3)(0.0f);
     BdVertex z;
 #ifdef BD_MNEE
-    MneeTrack mt;  /* the first non-delta vertex, if the camera saw it through delta vertices, and the refractions since */
+    MneeTrack mt;  /* the last non-delta vertex and the refractions since, while only s = 0 builds the path */
+    BdVertex mz;   /* the vertex mt's x is */
     mnee_track_start(&mt);
-    int through_delta = 1;
+    int lonely = 1, prev_nd = 0;  /* no two non-delta vertices in a row so far, z_1 delta; z_{i-1} non-delta */
 #endif
     for (int i = 1;; ++i) {
         Hit hit;
@@ -577,20 +589,22 @@ static inline float3 bd_camera_walk(const Scene* s, Sampler* smp, float fx, floa
         /* z_i: t = i + 1. s = 0 has depth i - 1, s = 1 depth i, y_j depth i + j. */
         float3 e = bd_emitter_hit(s, &z, i == 1, 1);
 #ifdef BD_MNEE
-        if (bd_nonzero(e) && z.emitter >= 0 && mnee_owns(s, &mt, 0, z.emitter, z.p, rays)) e = (float3)(0.0f);
+        if (bd_nonzero(e) && mt.open && mt.k >= 1) e *= bd_mnee_s0_weight(s, &mt, &mz, &z, rays);
 #endif
         L += e;
         if (i > D) break;
         L += bd_nee(s, smp, &z, 1, rays);
 #ifdef BD_MNEE
+        if (!z.bp.delta && (i == 1 || prev_nd)) lonely = 0;
+        prev_nd = !z.bp.delta;
         if (!z.bp.delta) {
-            if (through_delta && i >= 2) {
+            if (lonely) {
                 mnee_track_x(&mt, z.p, z.ng);
+                mz = z;
                 L += bd_mnee(s, smp, &z, i, rays);
             } else {
                 mnee_track_start(&mt);
             }
-            through_delta = 0;
         }
 #endif
         for (int j = 0; j < nl && i + j + 1 <= D; ++j) {

@@ -17,13 +17,15 @@
  * first non-delta vertex when delta vertices alone lie before it (bdpt.h
  * bd_mnee: its other strategies build E x S+ L well by light tracing).
  *
- * Unbiased by partition, not by MIS: M(x, y, light) below is deterministic,
+ * Unbiased by a partition, and MIS inside it: M(x, y, light) below is deterministic,
  * so every path X = x s_1 .. s_k y is either the one M returns for its own
  * ends (I(X) = 1: MNEE's) or not (I(X) = 0). A BSDF-sampled path reaching a
  * light through refractions from its last non-delta vertex x runs M on its
  * own ends and counts only if M returns another chain or none; so a root M
  * misses (a second solution, a solve that fails) is still found by BSDF
- * sampling, and none is counted twice. Chains with a reflection, a mirror or
+ * sampling, and none is counted twice. On the paths MNEE owns, it and BSDF
+ * sampling share by the power heuristic (mnee_mis), which tames MNEE's
+ * estimate near a caustic's fold, where dw/dA is unbounded. Chains with a reflection, a mirror or
  * a thin sheet, or a normal-mapped refractor (its derivatives are not the
  * walk's) are never M's: BSDF sampling keeps them all. What is left of bias
  * is M's tolerance: its path ends within MNEE_ROOT of y, not at y, and the
@@ -117,7 +119,7 @@ static inline int mnee_walk(const Scene* s, const MfVertex* c, int k, const __gl
  * if the segment x-y crosses no refractive surface, crosses anything else, needs more than max_spec
  * refractions; -1 if the walk or the trace fails. */
 static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, float3 y, int max_spec, MfVertex* w,
-                            float3* T, float* dwda, uint* rays) {
+                            float3* T, float* dwda, float* plobe, uint* rays) {
     const __global SceneInfo* info = s->info;
     float sr = info->scene_center.w;
     MfVertex c[MNEE_MAX_SPEC + 2];
@@ -157,6 +159,7 @@ static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, fl
     if (!ok) return -1;
     /* the path itself: from x toward s_1 by the delta lobes */
     float3 thr = (float3)(1.0f);
+    float pl = 1.0f;  /* the refraction lobes' probabilities as BSDF sampling picks them */
     w[0] = c[0];
     d = normalize(v[1].p - w[0].p);
     for (int i = 1; i <= k + 1; ++i) {
@@ -175,9 +178,11 @@ static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, fl
         BsdfParams bp = material_params(s, &sf);
         float3 t, b;
         make_frame(sf.ns, &t, &b);
-        float3 wi;
-        float3 rho = bsdf_delta(&bp, to_local(-d, t, b, sf.ns), 1, &wi);
+        float3 wi, wo = to_local(-d, t, b, sf.ns), wo_o = wo, dummy = wo;
+        float3 rho = bsdf_delta(&bp, wo, 1, &wi);
         if (!(max3(rho) > 0.0f)) return -1;
+        float eta = bsdf_orient(&bp, &wo_o, &dummy);
+        pl *= bsdf_lobe_probs(&bp, wo_o.z, eta).z;
         float3 dn = normalize(from_local(wi, t, b, sf.ns));
         if (dot(dn, sf.ng) * dot(d, sf.ng) <= 0.0f) return -1;  /* a refraction crosses the surface */
         thr *= rho;
@@ -187,15 +192,27 @@ static inline int mnee_path(const Scene* s, float3 x, float3 x_ng, int light, fl
     if (!(j > 0.0f) || !isfinite(j) || !(max3(thr) > 0.0f)) return -1;
     *T = thr;
     *dwda = j;
+    *plobe = pl;
     return k;
 }
 
+/* MIS between MNEE and BSDF sampling on the paths MNEE owns (power heuristic), both as densities
+ * of the light point: MNEE's p_A, BSDF sampling's its solid-angle pdf at x times the refraction
+ * lobes' probabilities times dw/dA. Near a caustic's fold dw/dA grows without bound and so does
+ * MNEE's estimate; BSDF sampling takes those paths over there. Both sides compute the weight from
+ * the connection's own path, so the two weights of a path sum to 1. */
+static inline float mnee_mis(float pdf_a, float pdf_w, float pl_dwda) {
+    float pb = pdf_w * pl_dwda;
+    if (!(pb > 0.0f) || !isfinite(pb)) return 1.0f;
+    return 1.0f / (1.0f + (pb / pdf_a) * (pb / pdf_a));
+}
+
 /* The connection at x (point, geometric normal; a non-delta vertex) from the three light numbers:
- * *c the factor f(x)-less contribution T Le dw/dA / p_A toward unit direction *d (0 if none);
- * k the refractions. rays: the ray counter, then the connections tried (the segment crossed
- * refractions only) and found (pt.cl, bdpt.cl). */
+ * *c the factor f(x)-less contribution T Le dw/dA / p_A toward unit direction *d (0 if none),
+ * *pdf_a and *pl_dwda for mnee_mis; k the refractions. rays: the ray counter, then the
+ * connections tried (the segment crossed refractions only) and found (pt.cl, bdpt.cl). */
 static inline int mnee_connect(const Scene* s, float3 x, float3 x_ng, float u_pick, float u1, float u2, float3* c, float3* d,
-                               uint* rays) {
+                               float* pdf_out, float* pl_dwda, uint* rays) {
     int light;
     float3 y;
     float pdf_a;
@@ -203,13 +220,16 @@ static inline int mnee_connect(const Scene* s, float3 x, float3 x_ng, float u_pi
     MfVertex w[MNEE_MAX_SPEC + 2];
     float3 T;
     float j;
-    int k = mnee_path(s, x, x_ng, light, y, MNEE_MAX_SPEC, w, &T, &j, rays);
+    float pl;
+    int k = mnee_path(s, x, x_ng, light, y, MNEE_MAX_SPEC, w, &T, &j, &pl, rays);
     if (k == 0) return 0;
     rays[1]++;
     if (k < 0) return 0;
     rays[2]++;
     *d = normalize(w[1].p - x);
     *c = T * (j / pdf_a);
+    *pdf_out = pdf_a;
+    *pl_dwda = pl * j;
     return k;
 }
 
@@ -243,17 +263,22 @@ static inline void mnee_track_delta(const Scene* s, MneeTrack* m, int material, 
     m->s[m->k++] = p;
 }
 /* 1 if the path from x through the chain to light point q (light `light`) is MNEE's: the
- * connection, run on the path's own ends, returns this chain (s[0] nearest x unless
- * from_light: then s[0] nearest the light). The other strategies weigh such a path 0. */
-static inline int mnee_owns(const Scene* s, const MneeTrack* m, int from_light, int light, float3 q, uint* rays) {
+ * connection, run on the path's own ends, returns this chain (s[0] nearest x). Then *d, *pdf_a
+ * and *pl_dwda are the connection's, for mnee_mis: BSDF sampling weighs the path 1 - mnee_mis. */
+static inline int mnee_owns(const Scene* s, const MneeTrack* m, int light, float3 q, float3* d, float* pdf_a, float* pl_dwda,
+                            uint* rays) {
     if (!m->open || m->k < 1) return 0;
     MfVertex w[MNEE_MAX_SPEC + 2];
     float3 T;
-    float j;
-    if (mnee_path(s, m->x, m->x_ng, light, q, MNEE_MAX_SPEC, w, &T, &j, rays) != m->k) return 0;
+    float j, pl;
+    if (mnee_path(s, m->x, m->x_ng, light, q, MNEE_MAX_SPEC, w, &T, &j, &pl, rays) != m->k) return 0;
     float tol = MNEE_ROOT * s->info->scene_center.w;
     for (int i = 0; i < m->k; ++i)
-        if (length(w[i + 1].p - m->s[from_light ? m->k - 1 - i : i]) > tol) return 0;
+        if (length(w[i + 1].p - m->s[i]) > tol) return 0;
+    const __global Light* l = s->lights + light;
+    *d = normalize(w[1].p - m->x);
+    *pdf_a = l->pmf / l->area;
+    *pl_dwda = pl * j;
     return 1;
 }
 

@@ -150,14 +150,25 @@ static inline int pt_continue(const Scene* s, Sampler* smp, int base, int depth,
  * max_depth). rays: three counters (mnee.h). */
 static inline float3 pt_mnee(const Scene* s, Sampler* smp, int base, int depth, float3 p, const PtVertex* v, uint* rays) {
     float3 zero = (float3)(0.0f), c, d;
+    float pdf_a, pl_dwda;
     if (v->bp.delta || depth + 2 > s->info->max_depth) return zero;
     int k = mnee_connect(s, p, v->ng, sampler_get(smp, base + DIM_LIGHT_PICK), sampler_get(smp, base + DIM_LIGHT_U),
-                         sampler_get(smp, base + DIM_LIGHT_V), &c, &d, rays);
+                         sampler_get(smp, base + DIM_LIGHT_V), &c, &d, &pdf_a, &pl_dwda, rays);
     if (k < 1 || depth + k + 1 > s->info->max_depth) return zero;
     float3 wi = to_local(d, v->t, v->b, v->n);
     float side = dot(d, v->ng) * dot(v->wo_w, v->ng);
     if (!(wi.z * v->wo.z > 0.0f ? side > 0.0f : side < 0.0f)) return zero;
-    return bsdf_eval(&v->bp, v->wo, wi) * c * fabs(wi.z);
+    return bsdf_eval(&v->bp, v->wo, wi) * c * (fabs(wi.z) * mnee_mis(pdf_a, bsdf_pdf(&v->bp, v->wo, wi), pl_dwda));
+}
+/* BSDF sampling's weight of emission at light point q (light `light`) reached through the chain
+ * mt tracks from x (its vertex mx): 1 - mnee_mis if MNEE owns the path, else 1. */
+static inline float pt_mnee_bsdf_weight(const Scene* s, const MneeTrack* mt, const PtVertex* mx, int light, float3 q,
+                                        uint* rays) {
+    float3 d;
+    float pdf_a, pl_dwda;
+    if (!mnee_owns(s, mt, light, q, &d, &pdf_a, &pl_dwda, rays)) return 1.0f;
+    float3 wi = to_local(d, mx->t, mx->b, mx->n);
+    return 1.0f - mnee_mis(pdf_a, bsdf_pdf(&mx->bp, mx->wo, wi), pl_dwda);
 }
 #endif
 
@@ -170,6 +181,7 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
     float3 L = (float3)(0.0f);
 #ifdef PT_MNEE
     MneeTrack mt;
+    PtVertex mx;  /* the vertex mt's x is */
     mnee_track_start(&mt);
 #endif
     for (int depth = 0;; ++depth) {
@@ -193,7 +205,8 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         if ((le.x > 0.0f || le.y > 0.0f || le.z > 0.0f) && dot(wo_w, sf.ng) > 0.0f) {
             float we = pt_emission_weight(s, &sf, w.prev_delta, w.prev_pdf, w.prev_p);
 #ifdef PT_MNEE
-            if (w.prev_delta && sf.emitter >= 0 && mnee_owns(s, &mt, 0, sf.emitter, sf.p, rays)) we = 0.0f;
+            if (w.prev_delta && sf.emitter >= 0 && mt.open && mt.k >= 1)
+                we *= pt_mnee_bsdf_weight(s, &mt, &mx, sf.emitter, sf.p, rays);
 #endif
             L += w.beta * le * we;
         }
@@ -203,7 +216,10 @@ static inline float3 trace_path(const Scene* s, Sampler* smp, float fx, float fy
         float3 f;
         L += w.beta * pt_nee(s, smp, base, sf.p, &v, &ls, &f, rays);
 #ifdef PT_MNEE
-        if (!v.bp.delta) mnee_track_x(&mt, sf.p, v.ng);
+        if (!v.bp.delta) {
+            mnee_track_x(&mt, sf.p, v.ng);
+            mx = v;
+        }
         L += w.beta * pt_mnee(s, smp, base, depth, sf.p, &v, rays);
 #endif
         BsdfSample bs;
