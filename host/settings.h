@@ -22,7 +22,9 @@ struct RenderSettings {
     int max_depth = 64;                // bounces (docs/design.md: the door needs 32+)
     int rr_depth = 3;                  // Russian roulette from this bounce on
     std::string sampler;               // pt, bdpt: "sobol" (default when empty) or "independent"
-    bool mnee = false;                 // pt: manifold next-event estimation (kernels/integrators/mnee.h)
+    int mnee = -1;                     // pt, bdpt: manifold next-event estimation (kernels/integrators/mnee.h):
+                                       // 1 on, 0 off, -1 by integrator (measured: bdpt on, pt off; docs/manifold.md)
+    bool mnee_for(const std::string& in) const { return mnee == 1 || (mnee < 0 && in == "bdpt"); }
     uint32_t seed = 1;
     int width = 0, height = 0;
     bool progress = true;

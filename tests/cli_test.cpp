@@ -429,3 +429,22 @@ TEST(Cli, FolderAsSceneIsOneLineError) {
     EXPECT_EQ(r.rc, 1);
     expect_one_line_error(r, {dir, "folder"});
 }
+
+// --mnee: on by default for bdpt, off for pt (docs/manifold.md has the figures), either way on request;
+// the summary line and --stats report the connections only when it runs.
+TEST(Cli, MneeDefaultsByIntegrator) {
+    std::string scene = quote(mlt_test::scene_path("pool.gltf")), out = quote(fresh_output("cli_mnee.png"));
+    struct Case {
+        const char* args;
+        bool runs;
+    };
+    for (const Case& c : {Case{"--integrator bdpt", true}, Case{"--integrator bdpt --mnee off", false},
+                          Case{"--integrator pt", false}, Case{"--integrator pt --mnee on", true}}) {
+        std::string stats = fresh_output("cli_mnee.json");
+        Result r = run_mlt("mnee", "render " + scene + " --width 16 --height 16 --spp 1 " + c.args + " --stats " + quote(stats) +
+                                       " -o " + out + " --quiet");
+        ASSERT_EQ(r.rc, 0) << c.args << ": " << r.err;
+        std::string js = read_all(stats);
+        EXPECT_EQ(js.find("\"mnee\"") != std::string::npos, c.runs) << c.args << ": " << js;
+    }
+}

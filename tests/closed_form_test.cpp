@@ -323,7 +323,7 @@ TEST_P(ClosedForm, BlockByBlock) {
     RenderSettings st;
     st.integrator = in;
     st.manifold = manifold ? 2 : 0;
-    st.mnee = mnee;
+    if (mnee) st.mnee = 1;  // else the default (bdpt: on; no path here is one it owns)
     // the mirror case's paths have two bounces, the slab's three (E D S S L); none has four, and the
     // slab's next paths (a reflection inside it or off its underside and back) have five
     st.max_depth = 4;

@@ -202,7 +202,7 @@ TEST_P(Converges, BlockByBlockToTheReference) {
     // connections fail, so the other strategies keep part of the paths it could own: the partition
     // is tested there; on the pool (E S D S L through a water surface) nearly all succeed.
     if (integ.size() > 5 && integ.compare(integ.size() - 5, 5, "+mnee") == 0) {
-        st.mnee = true;
+        st.mnee = 1;
         integ = integ.substr(0, integ.size() - 5);
     }
     st.integrator = integ;

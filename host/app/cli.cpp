@@ -66,7 +66,8 @@ static const char* kUsage =
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
     "  --mnee MODE           pt, bdpt: manifold next-event estimation, lights reached through smooth\n"
-    "                        refractions (caustics under or behind glass and water; Hanika et al. 2015): on or off [off]\n"
+    "                        refractions (caustics under or behind glass and water; Hanika et al. 2015): on or off\n"
+    "                        [pt off, bdpt on]\n"
     "  --seed K              random seed [1]\n"
     "  --device LIST         device index, comma list or 'all' (see 'mlt devices') [0]\n"
     "                        (mpirun -np N mlt render ...: N ranks render one image, rank 0 writes it; docs/mpi.md)\n"
@@ -340,7 +341,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--mnee") {
             std::string v = next();
             if (v != "on" && v != "off") usage_error("--mnee expects on or off (got '" + v + "')");
-            st.mnee = v == "on";
+            st.mnee = v == "on" ? 1 : 0;
         }
         else if (a == "--seed") st.seed = (uint32_t)parse_int(a, next(), 0, 4294967295.0);
         else if (a == "--device") st.devices = next();

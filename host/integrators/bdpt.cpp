@@ -25,7 +25,8 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
     bd.name = "bdpt";
     bd.program = "integrators/bdpt.cl";
     if (ctx.settings.path_class) bd.defines = " -DPATH_CLASS=" + std::to_string(ctx.settings.path_class);
-    else if (ctx.settings.mnee && !mnee_blocked_by_alpha(ctx.scene)) bd.defines = " -DBD_MNEE";
+    else if (ctx.settings.mnee_for("bdpt") && !mnee_blocked_by_alpha(ctx.scene, ctx.settings.mnee == 1))
+        bd.defines = " -DBD_MNEE";
     // Rays per sample grow with the connections (about the product of the
     // subpath lengths): flush often enough that the 32-bit counter cannot wrap.
     bd.max_pending = 16;

@@ -338,10 +338,11 @@ int sampler_mode(const std::string& name) {
 
 // MNEE's partition needs the connection and the other strategies to see one scene: a stochastic
 // alpha test (BLEND) draws afresh per ray, so there --mnee is left off, with a word (mnee.h).
-bool mnee_blocked_by_alpha(const Scene& s) {
+bool mnee_blocked_by_alpha(const Scene& s, bool asked) {
     bool blend = false;
     for (const auto& m : s.materials) blend |= (m.flags & MATF_ALPHA_BLEND) != 0;
-    if (blend) std::fprintf(stderr, "mlt: warning: --mnee on left off: the scene has alpha-blended surfaces (stochastic)\n");
+    if (blend && asked)
+        std::fprintf(stderr, "mlt: warning: --mnee on left off: the scene has alpha-blended surfaces (stochastic)\n");
     return blend;
 }
 
@@ -349,7 +350,7 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
     SampleIntegrator pt;
     pt.name = "pt";
     pt.program = "integrators/pt.cl";
-    if (ctx.settings.mnee && !mnee_blocked_by_alpha(ctx.scene)) pt.defines = " -DPT_MNEE";
+    if (ctx.settings.mnee_for("pt") && !mnee_blocked_by_alpha(ctx.scene, ctx.settings.mnee == 1)) pt.defines = " -DPT_MNEE";
     pt.make = [&](Device& dev, const GpuScene& gs, Program& prog, Buffer& film_buf, Buffer& rays) {
         cl_kernel k = prog.kernel("pt");
         size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;

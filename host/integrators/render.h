@@ -125,7 +125,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
 int sampler_mode(const std::string& name);
 
 RenderStats render_pt(RenderContext& ctx, Film& film);
-bool mnee_blocked_by_alpha(const Scene& s);  // --mnee cannot run here (alpha blending), said on stderr
+bool mnee_blocked_by_alpha(const Scene& s, bool asked);  // MNEE cannot run here (alpha blending); said on stderr if asked
 RenderStats render_bdpt(RenderContext& ctx, Film& film);
 
 // Renders with settings.integrator; dispatches to the integrators.
