@@ -341,6 +341,7 @@ TEST(Hybrid, PathClassesPartitionThePaths) {
         st.max_depth = 16;
         st.spp = 256;
         st.path_class = c;
+        st.mnee = 0;  // the classes are plain bdpt's (a class program never runs MNEE)
         img[c] = mlt_test::render_image(ls, st);
     }
     double all = 0, easy = 0, hard = 0;
