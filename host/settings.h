@@ -30,6 +30,7 @@ struct RenderSettings {
     bool progress = true;
     std::string reference;             // image to log the error against
     double log_every = 1.0;            // seconds between error-log rows
+    double save_every = 0;             // seconds between writes of the image so far to `output` (0: at the end only)
     std::string log_csv;               // error-log CSV file
     int reference_parts = 2;           // mlt reference: independent parts
     std::string variance_out;          // mlt reference: per-pixel variance image

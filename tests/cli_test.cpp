@@ -5,8 +5,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <fstream>
 #include <initializer_list>
@@ -192,6 +194,7 @@ TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
         {base + "--integrator mlt --manifold yes", {"--manifold", "yes"}},
         {base + "--integrator mlt --mnee on", {"--mnee", "mlt"}},
         {base + "--mnee yes", {"--mnee", "yes"}},
+        {base + "--save-every 0.01", {"--save-every", "0.01"}},
         {base + "--integrator bdpt --hybrid 0.5", {"--hybrid", "bdpt"}},
         {base + "--integrator pssmlt --sampler sobol", {"--sampler", "pssmlt"}},
         {base + "--integrator mmlt --weight-floor 0.1", {"--weight-floor", "mmlt"}},
@@ -446,5 +449,39 @@ TEST(Cli, MneeDefaultsByIntegrator) {
         ASSERT_EQ(r.rc, 0) << c.args << ": " << r.err;
         std::string js = read_all(stats);
         EXPECT_EQ(js.find("\"mnee\"") != std::string::npos, c.runs) << c.args << ": " << js;
+    }
+}
+
+// --save-every: the output file appears while the render runs, whole (written beside it and renamed
+// over it), for a sample integrator and a chain one; the summary counts the writes; no hidden file
+// is left behind.
+TEST(Cli, SaveEveryWritesWhileRendering) {
+    for (const char* integ : {"pt", "erpt"}) {
+        std::string out = fresh_output(std::string("cli_save_") + integ + ".exr");
+        std::string hidden = mlt_test::tmp_path(std::string(".cli_save_") + integ + ".saving.exr");
+        std::string args = "render " + cornell() + " --integrator " + integ + " --width 24 --height 24 ";
+        // the program built (and cached) first, so the timed render starts at once
+        ASSERT_EQ(run_mlt(std::string("save_warm_") + integ, args + "--spp 1 --quiet -o " + quote(out)).rc, 0);
+        std::remove(out.c_str());
+        Result r;
+        std::atomic<bool> done{false};
+        std::thread t([&] {
+            r = run_mlt(std::string("save_") + integ, args + "--time 4 --save-every 0.5 -o " + quote(out));
+            done = true;
+        });
+        // a whole image must appear while the render still runs (its first write: after half a second)
+        bool seen = false;
+        while (!done.load() && !seen) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            if (!std::filesystem::exists(out)) continue;
+            int w = 0, h = 0;
+            auto img = mlt::read_image(out, &w, &h);
+            seen = !done.load() && w == 24 && h == 24 && mlt_test::all_finite(img) && mlt_test::mean_luminance(img) > 0;
+        }
+        t.join();
+        ASSERT_EQ(r.rc, 0) << integ << ": " << r.err;
+        EXPECT_TRUE(seen) << integ << ": no whole image while the render ran";
+        EXPECT_NE(r.out.find("saved the image so far"), std::string::npos) << r.out;
+        EXPECT_FALSE(std::filesystem::exists(hidden)) << hidden;
     }
 }

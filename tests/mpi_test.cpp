@@ -131,3 +131,28 @@ TEST(Mpi, FailingRankEndsTheRunWithOneLine) {
 }
 
 }  // namespace
+
+namespace {
+// --save-every under MPI: rank 0 writes the ranks' merged image at the steps nearest each interval
+// (cluster.cpp); 2 ranks, 3 s at 0.5 s must write several times, and the file is the whole image.
+TEST(Mpi, SaveEveryWritesTheMergedImage) {
+#ifndef MLT_HAVE_MPI
+    GTEST_SKIP() << "built without MPI";
+#else
+    std::string img = mlt_test::tmp_path("mpi_save.exr"), out;
+    std::remove(img.c_str());
+    int rc = mpirun("-np 2 {mlt}", "render " + mlt_test::scene_path("cornell.gltf") +
+                                       " --width 24 --height 24 --time 3 --save-every 0.5 --quiet -o " + img,
+                    &out);
+    ASSERT_EQ(rc, 0) << out;
+    auto p = out.find("saved the image so far: ");
+    ASSERT_NE(p, std::string::npos) << out;
+    int n = std::atoi(out.c_str() + p + std::strlen("saved the image so far: "));
+    EXPECT_GE(n, 2) << out;
+    int w = 0, h = 0;
+    auto im = mlt::read_image(img, &w, &h);
+    EXPECT_EQ(w, 24);
+    EXPECT_GT(mlt_test::mean_luminance(im), 0.0);
+#endif
+}
+}  // namespace

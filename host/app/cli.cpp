@@ -85,6 +85,8 @@ static const char* kUsage =
     "  --quiet               no progress bar\n"
     "  --reference IMG       log the error against IMG (relMSE, RMSE, MAPE, mean luminance) during the render\n"
     "  --log-every S         seconds between error-log rows [1]\n"
+    "  --save-every S        write the image so far to the -o file every S seconds while rendering (written\n"
+    "                        beside it and renamed over it; under MPI rank 0 writes the merged image) [off]\n"
     "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
     "\n"
     "Markov-chain options (pssmlt, mmlt, pmc):\n"
@@ -355,6 +357,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         } else if (a == "--stats") st.stats_json = next();
         else if (a == "--reference") st.reference = next();
         else if (a == "--log-every") st.log_every = parse_number(a, next(), 1e-3, 1e6);
+        else if (a == "--save-every") st.save_every = parse_number(a, next(), 0.1, 1e7);
         else if (a == "--log") st.log_csv = next();
         else if (a == "--chains") st.chains = (int)parse_int(a, next(), 1, 1 << 26);
         else if (a == "--bootstrap") st.bootstrap = (int)parse_int(a, next(), 1, 1 << 30);
@@ -526,11 +529,16 @@ static int cmd_render(RenderSettings st) {
     } else if (!st.log_csv.empty()) {
         throw InputError("--log needs --reference");
     }
+    std::unique_ptr<ImageSaver> saver;
+    if (st.save_every > 0 && cluster.rank() == 0)
+        saver = std::make_unique<ImageSaver>(st.output, scene.camera.width, scene.camera.height, st.display, st.save_every);
     if (cluster.active()) {
         ctx.peers = &cluster;
-        cluster.begin(logging, log.get(), st.log_every, st.time_limit, (size_t)scene.camera.width * scene.camera.height * 3);
+        cluster.begin(logging, log.get(), st.log_every, st.time_limit, (size_t)scene.camera.width * scene.camera.height * 3,
+                      saver.get(), st.save_every);
     } else {
         ctx.log = log.get();
+        ctx.saver = saver.get();
     }
     RenderStats rs = render(ctx, film);
     if (st.progress && isatty(fileno(stderr))) std::fprintf(stderr, "\n");
@@ -552,6 +560,7 @@ static int cmd_render(RenderSettings st) {
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
     std::printf("%s\n%s", rs.summary().c_str(), rs.extra_text.c_str());
+    if (saver) std::printf("saved the image so far: %d writes (--save-every %g)\n", saver->saves(), st.save_every);
     if (!st.stats_json.empty()) {
         std::ofstream f(st.stats_json);
         if (!f) throw InputError(st.stats_json + ": cannot write statistics");

@@ -17,6 +17,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -94,9 +95,11 @@ void Cluster::split(RenderSettings& st) const {
     if (rank_ > 0) st.progress = false;
 }
 
-void Cluster::begin(bool logging, ErrorLog* log, double log_every, double time_limit, size_t image_floats) {
+void Cluster::begin(bool logging, ErrorLog* log, double log_every, double time_limit, size_t image_floats,
+                    ImageSaver* saver, double save_every) {
     logging_ = logging && active();
     log_ = rank_ == 0 ? log : nullptr;
+    saver_ = rank_ == 0 ? saver : nullptr;
     time_limit_ = time_limit;
     floats_ = image_floats;
     // Steps every second, or as often as the error log writes rows.
@@ -104,7 +107,11 @@ void Cluster::begin(bool logging, ErrorLog* log, double log_every, double time_l
     next_ = every_;
     elapsed_ = 0;
     count_ = 0;
+    steps_ = 0;
+    save_steps_ = save_every > 0 && active() ? std::max(1L, std::lround(save_every / every_)) : 0;
 }
+
+bool Cluster::save_step() { return save_steps_ > 0 && ++steps_ % save_steps_ == 0; }
 
 std::vector<int> Cluster::step(bool busy, bool stop, bool error) {
     std::vector<int> c(kControl, 0);
@@ -166,12 +173,13 @@ unsigned long long Cluster::sum_count(unsigned long long mine) {
 }
 
 void Cluster::log_step(const std::vector<float>& img, double weight, unsigned long long count, double elapsed,
-                       bool row) {
+                       bool row, bool save) {
     std::vector<double> merged;
     double wsum = 0;
     merge_image(img, weight, &merged, &wsum);
     unsigned long long total = sum_count(count);
     if (row && log_ && wsum > 0) log_->tick(elapsed, total, [&] { return std::vector<float>(merged.begin(), merged.end()); });
+    if (save && saver_ && wsum > 0) saver_->write(std::vector<float>(merged.begin(), merged.end()));
 }
 
 bool Cluster::poll(double elapsed, const std::function<std::vector<float>()>& image, double weight,
@@ -189,7 +197,8 @@ bool Cluster::poll(double elapsed, const std::function<std::vector<float>()>& im
         agree_error(size_ - c[kError], "");
         return true;
     }
-    if (logging_) log_step(weight > 0 ? image() : std::vector<float>(), weight, count, elapsed, true);
+    bool save = save_step();
+    if (logging_ || save) log_step(weight > 0 ? image() : std::vector<float>(), weight, count, elapsed, logging_, save);
     return c[kStop] != 0;
 }
 
@@ -201,7 +210,8 @@ void Cluster::finish(RenderStats& rs, std::vector<float>& image) {
     for (;;) {
         std::vector<int> c = step(false, interrupt_flag().load(), failed);
         if (c[kError]) throw InputError(agree_error(size_ - c[kError], rs.error));
-        if (logging_) log_step(image, rs.uniform_samples, count_, elapsed_, false);  // the final row comes below
+        bool save = save_step();
+        if (logging_ || save) log_step(image, rs.uniform_samples, count_, elapsed_, false, save);  // the final row comes below
         if (!c[kBusy]) break;
         std::this_thread::sleep_for(std::chrono::duration<double>(std::min(every_, 0.25)));
     }

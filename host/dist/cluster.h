@@ -36,7 +36,10 @@ public:
     // Before the render, on every rank: whether the render logs its error
     // (then rank 0 passes its log, the others null; their steps gather the
     // merged image for it), the time limit, and the image's size in floats.
-    void begin(bool logging, ErrorLog* log, double log_every, double time_limit, size_t image_floats);
+    // With save_every > 0 (--save-every, the same on every rank) the steps nearest each save_every
+    // seconds also merge the images, and rank 0 writes them through `saver` (null elsewhere).
+    void begin(bool logging, ErrorLog* log, double log_every, double time_limit, size_t image_floats,
+               ImageSaver* saver = nullptr, double save_every = 0);
     // From the render loops (RenderPeers).
     bool poll(double elapsed, const std::function<std::vector<float>()>& image, double weight,
               unsigned long long count) override;
@@ -61,11 +64,15 @@ private:
     unsigned long long sum_count(unsigned long long mine);
     // With an error log, every step merges the ranks' images and counts at
     // rank 0, which writes a row of the merged image if `row`.
-    void log_step(const std::vector<float>& img, double weight, unsigned long long count, double elapsed, bool row);
+    void log_step(const std::vector<float>& img, double weight, unsigned long long count, double elapsed, bool row,
+                  bool save = false);
+    bool save_step();  // this step saves (every rank counts the same steps)
     int rank_ = 0, size_ = 1;
     bool mpi_ = false;
     ErrorLog* log_ = nullptr;
     bool logging_ = false;
+    ImageSaver* saver_ = nullptr;
+    long save_steps_ = 0, steps_ = 0;  // save every save_steps_ steps (0: never)
     std::string error_;  // the error the ranks agreed on
     double time_limit_ = 0, every_ = 1.0, next_ = 0, elapsed_ = 0;
     size_t floats_ = 0;

@@ -99,6 +99,7 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot);
+        if (ctx.saver && sh.mutations > 0) ctx.saver->tick(sh.elapsed(), snapshot);
         if (ctx.peers && ctx.peers->poll(sh.elapsed(), snapshot, (double)sh.spent.load(), sh.mutations))
             peer_stop_flag() = true;
         if (ctx.progress) {

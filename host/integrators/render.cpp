@@ -296,6 +296,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
             ctx.progress(f, sh.clock.elapsed());
         }
         if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
+        if (ctx.saver && sh.done_samples.load() > 0) ctx.saver->tick(sh.clock.elapsed(), snapshot);
         if (ctx.peers && ctx.peers->poll(sh.clock.elapsed(), snapshot, (double)sh.done_samples.load() * npix,
                                          sh.done_samples.load() * npix))
             peer_stop_flag() = true;

@@ -10,6 +10,7 @@
 #include "bvh.h"
 #include "device.h"
 #include "film.h"
+#include "image_saver.h"
 #include "scene.h"
 #include "settings.h"
 
@@ -101,6 +102,7 @@ struct RenderContext {
     ProgressFn progress;
     ErrorLog* log = nullptr;   // error against time, if a reference was given
     RenderPeers* peers = nullptr;  // other ranks of an MPI render (null: none)
+    ImageSaver* saver = nullptr;   // --save-every, one process (under MPI the cluster saves the merged image)
 };
 
 // An integrator of independent samples per pixel (pt, bdpt): its program and
