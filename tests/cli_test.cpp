@@ -485,3 +485,16 @@ TEST(Cli, SaveEveryWritesWhileRendering) {
         EXPECT_FALSE(std::filesystem::exists(hidden)) << hidden;
     }
 }
+
+// mlt info: the caustic scene's figures (its triangles, its glass, its two light triangles and their
+// power pi L A = pi x 400 x 0.01, its features) and a sample model's warnings; a missing scene is the
+// usual one-line error.
+TEST(Cli, InfoSummarisesTheScene) {
+    Result r = run_mlt("info", "info " + quote(mlt_test::scene_path("caustic.gltf")));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    for (const char* part : {"triangles 2220", "smooth glass (ior 1.50", "area: 2 emissive triangles", "power 12.57",
+                             "HAS_TRANSMISSION", "HAS_AREA_LIGHTS", "camera from the file"})
+        EXPECT_NE(r.out.find(part), std::string::npos) << part << " in:\n" << r.out;
+    Result m = run_mlt("info_missing", "info " + quote(mlt_test::tmp_path("no_such_scene.gltf")));
+    expect_one_line_error(m, {"no_such_scene.gltf"});
+}

@@ -40,6 +40,8 @@ static_assert(kMutationsPerChain == 50000, "update --chains in kUsage");
 static const char* kUsage =
     "usage: mlt [render] [SCENE] [options]     render a glTF scene (default: the Cornell box to out.png)\n"
     "       mlt devices                        list OpenCL devices\n"
+    "       mlt info SCENE [scene options]     triangles, materials, lights and their power, camera, bounds, the kernel\n"
+    "                                          features the scene turns on and its warnings (no device needed)\n"
     "       mlt --version                      the commit this build was configured from\n"
     "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H] [--rays-only]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
@@ -179,7 +181,7 @@ static std::string nearest(const std::string& word, const std::vector<std::strin
     return best.empty() ? "" : " (did you mean " + best + "?)";
 }
 
-static const std::vector<std::string> kCommands = {"render", "devices", "bench", "compare", "reference"};
+static const std::vector<std::string> kCommands = {"render", "devices", "bench", "compare", "reference", "info"};
 
 static int cmd_devices() {
     auto devs = list_devices();
@@ -454,6 +456,85 @@ static Prepared prepare(const RenderSettings& st) {
     return p;
 }
 
+// mlt info SCENE (issue 26 item 6): what the renderer makes of a scene, without a device: its
+// triangles, materials by kind, lights by kind and power, camera, bounds, the kernel features it
+// turns on and what a render would warn about. The scene's options (--camera, --env*, --width,
+// --height) apply as for render.
+static int cmd_info(const RenderSettings& st) {
+    LoadOptions lo;
+    lo.camera_name = st.camera;
+    lo.width = st.width;
+    lo.height = st.height;
+    Scene s = load_gltf(st.scene, lo);
+    light_scene(s, st.env);
+    std::printf("%s\n", st.scene.c_str());
+    std::printf("  triangles %zu\n", s.tris.size());
+    std::printf("  bounds (%g, %g, %g) .. (%g, %g, %g), radius %g\n", s.bounds.lo[0], s.bounds.lo[1], s.bounds.lo[2],
+                s.bounds.hi[0], s.bounds.hi[1], s.bounds.hi[2], s.radius());
+    const Camera& c = s.camera;
+    std::printf("  camera %s, %s, at (%g, %g, %g) looking along (%g, %g, %g), %dx%d\n",
+                s.has_camera ? "from the file" : "the default framing", c.orthographic ? "orthographic" : "perspective",
+                c.position.x, c.position.y, c.position.z, c.forward.x, c.forward.y, c.forward.z, c.width, c.height);
+    std::printf("  materials %zu\n", s.materials.size());
+    std::vector<int> tris_of(s.materials.size(), 0);
+    for (const auto& t : s.shade)
+        if (t.material >= 0 && t.material < (int)tris_of.size()) ++tris_of[t.material];
+    for (size_t i = 0; i < s.materials.size(); ++i) {
+        const Material& m = s.materials[i];
+        std::string kind;
+        const bool delta = (m.flags & MATF_DELTA) != 0;
+        if (m.transmission > 0 && m.metallic < 1)
+            kind = std::string((m.flags & MATF_THIN) ? "thin " : "") + (delta ? "smooth" : "rough") + " glass (ior " +
+                   std::to_string(m.ior).substr(0, 4) + ", transmission " + std::to_string(m.transmission).substr(0, 4) + ")";
+        else if (m.metallic >= 1)
+            kind = delta ? "mirror metal" : "metal";
+        else
+            kind = m.metallic > 0 ? "dielectric with metal" : "dielectric";
+        char buf[160];
+        std::snprintf(buf, sizeof buf, ", roughness %.3g, base (%.3g, %.3g, %.3g)", m.roughness, m.base_color.x, m.base_color.y,
+                      m.base_color.z);
+        kind += buf;
+        if (m.emission.x > 0 || m.emission.y > 0 || m.emission.z > 0) {
+            std::snprintf(buf, sizeof buf, ", emits (%.3g, %.3g, %.3g)", m.emission.x, m.emission.y, m.emission.z);
+            kind += buf;
+        }
+        std::string tex;
+        if (m.base_color_tex >= 0) tex += " base";
+        if (m.metal_rough_tex >= 0) tex += " metal-rough";
+        if (m.emission_tex >= 0) tex += " emission";
+        if (m.normal_tex >= 0) tex += " normal";
+        if (!tex.empty()) kind += ", textures:" + tex;
+        if (m.flags & MATF_ALPHA_MASK) kind += ", alpha mask";
+        if (m.flags & MATF_ALPHA_BLEND) kind += ", alpha blend";
+        std::string name = i < s.material_names.size() ? s.material_names[i] : "";
+        std::printf("    %zu %s: %s; %d triangles\n", i, name.empty() ? "(unnamed)" : name.c_str(), kind.c_str(), tris_of[i]);
+    }
+    // lights by kind; power in watts of luminance (area: pi L A; point: 4 pi I; spot: its cone)
+    const char* kinds[] = {"area", "point", "spot", "directional", "environment"};
+    int count[5] = {0, 0, 0, 0, 0};
+    double power[5] = {0, 0, 0, 0, 0};
+    for (const Light& l : s.lights) {
+        if (l.type < 0 || l.type > 4) continue;
+        ++count[l.type];
+        double lum = 0.2126 * l.radiance.x + 0.7152 * l.radiance.y + 0.0722 * l.radiance.z;
+        if (l.type == LIGHT_AREA) power[l.type] += M_PI * lum * l.area;
+        else if (l.type == LIGHT_POINT) power[l.type] += 4 * M_PI * lum;
+        else if (l.type == LIGHT_SPOT) power[l.type] += 2 * M_PI * (1 - l.cos_outer) * lum;
+    }
+    std::printf("  lights %zu\n", s.lights.size());
+    for (int k = 0; k < 5; ++k) {
+        if (!count[k]) continue;
+        if (k == LIGHT_AREA) std::printf("    area: %d emissive triangles, power %.4g (luminance x area x pi)\n", count[k], power[k]);
+        else if (k == LIGHT_POINT || k == LIGHT_SPOT) std::printf("    %s: %d, power %.4g\n", kinds[k], count[k], power[k]);
+        else std::printf("    %s: %d\n", kinds[k], count[k]);
+    }
+    std::string f = s.features().defines();
+    std::printf("  kernel features%s\n", f.empty() ? ": none" : f.c_str());
+    std::printf("  warnings %zu\n", s.warnings.size());
+    for (const auto& w : s.warnings) std::printf("    %s\n", w.c_str());
+    return 0;
+}
+
 static int cmd_reference(RenderSettings st) {
     // A reference is made of independent samples: the path tracer, or the
     // bidirectional one where pt cannot find the light (caustics seen through glass).
@@ -587,13 +668,14 @@ static int run(int argc, char** argv) {
     try {
         std::string cmd = argc > 1 ? argv[1] : "render";
         // Under mpirun only `render` is shared; the other commands run on rank 0 alone.
-        const bool other = cmd == "devices" || cmd == "compare" || cmd == "bench" || cmd == "reference" || cmd == "-h" || cmd == "--version" ||
-                           cmd == "--help";
+        const bool other = cmd == "devices" || cmd == "compare" || cmd == "bench" || cmd == "reference" || cmd == "info" ||
+                           cmd == "-h" || cmd == "--version" || cmd == "--help";
         if (other && Cluster::instance().rank() != 0) return 0;
         if (cmd == "devices") return cmd_devices();
         if (cmd == "compare") return cmd_compare(argc, argv);
         if (cmd == "bench") return cmd_bench(argc, argv);
         if (cmd == "reference") return cmd_reference(parse_render(argc, argv, 2));
+        if (cmd == "info") return cmd_info(parse_render(argc, argv, 2));
         if (cmd == "-h" || cmd == "--help") { std::fputs(kUsage, stdout); return 0; }
         if (cmd == "--version") { std::printf("mlt %s\n", MLT_VERSION); return 0; }
         if (cmd == "render") return cmd_render(parse_render(argc, argv, 2));
