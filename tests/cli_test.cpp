@@ -181,6 +181,10 @@ TEST(Cli, EveryBadCommandLineIsOneLineAndExit2) {
         // names
         {base + "--filter boxx", {"--filter 'boxx'", "box or gaussian"}},
         {base + "--tonemap foo", {"--tonemap 'foo'"}},
+        {base + "--tonemap aces -o " + quote(fresh_output("cli_table.exr")), {"--tonemap", "8-bit", "linear"}},
+        {base + "--exposure 1 -o " + quote(fresh_output("cli_table.hdr")), {"--exposure", "8-bit"}},
+        {base + "--reference " + quote(std::string(MLT_SOURCE_DIR) + "/docs/results/refs/cornell.exr"),
+         {"cornell.exr", "256x256", "8x8"}},
         {base + "--sampler halton", {"--sampler", "halton"}},
         {base + "--features all", {"--features"}},
         {base + "--integrator pmc --pmc-paths bdpt", {"--pmc-paths"}},

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <OpenImageIO/imageio.h>
+
 #include "bench.h"
 #include "bvh.h"
 #include "cluster.h"
@@ -322,6 +324,26 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
         usage_error(e.what());
     }
     if (!st.log_csv.empty() && st.reference.empty()) usage_error("--log needs --reference (the error is against it)");
+    // The display transform shapes 8-bit outputs only: on a linear file it would be dropped unsaid.
+    std::string ext = st.output.substr(st.output.find_last_of('.') == std::string::npos ? st.output.size() : st.output.find_last_of('.'));
+    for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
+    const bool linear = ext == ".exr" || ext == ".hdr" || ext == ".pfm";
+    for (const char* o : {"--tonemap", "--exposure"})
+        if (linear && std::find(given.begin(), given.end(), o) != given.end())
+            usage_error(std::string(o) + " applies to 8-bit outputs (.png, .jpg); " + st.output +
+                        " is written as linear radiance");
+    // The reference's size, from its header, against the render's (512 wide by default).
+    if (!st.reference.empty()) {
+        auto in = OIIO::ImageInput::open(st.reference);
+        if (!in) usage_error(st.reference + ": cannot read the reference");
+        const int rw = in->spec().width, rh = in->spec().height;
+        in->close();
+        const int w = st.width > 0 ? st.width : 512;
+        if (rw != w || (st.height > 0 && rh != st.height))
+            usage_error(st.reference + ": reference is " + std::to_string(rw) + "x" + std::to_string(rh) + " but the render is " +
+                        std::to_string(w) + (st.height > 0 ? "x" + std::to_string(st.height) : " wide") +
+                        " (--width W --height H to match it)");
+    }
 }
 
 static RenderSettings parse_render(int argc, char** argv, int first) {
