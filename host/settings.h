@@ -2,6 +2,7 @@
 #pragma once
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "display.h"
 #include "environment.h"
@@ -10,6 +11,7 @@ namespace mlt {
 
 struct RenderSettings {
     std::string scene;                 // glTF path
+    std::vector<std::string> args;     // the render's arguments as run, the scene's path absolute (provenance.h)
     std::string output = "out.png";
     std::string integrator = "pt";     // pt | bdpt | pssmlt | mmlt | pmc
     std::string devices = "0";         // indices or "all"

@@ -17,8 +17,12 @@
 #include <thread>
 #include <vector>
 
+#include <OpenImageIO/imageio.h>
+#include <nlohmann/json.hpp>
+
 #include "common.h"
 #include "film.h"
+#include "provenance.h"
 
 extern char** environ;
 
@@ -488,6 +492,66 @@ TEST(Cli, SaveEveryWritesWhileRendering) {
         EXPECT_NE(r.out.find("saved the image so far"), std::string::npos) << r.out;
         EXPECT_FALSE(std::filesystem::exists(hidden)) << hidden;
     }
+}
+
+// Reproducible outputs (issue 26 item 4): the EXR's header, a PNG's text
+// chunks and the stats JSON record the version, the command, the scene and its
+// hash, the resolution, integrator and seed; `--from-stats` runs the recorded
+// arguments again (not its outputs: it writes where told) and, at fixed spp,
+// gives the same image bit for bit. A stats file without a record is one line
+// and exit 2.
+TEST(Cli, OutputsRecordTheRunAndFromStatsReproducesIt) {
+    const std::string a = fresh_output("prov_a.exr"), b = fresh_output("prov_b.exr"), png = fresh_output("prov_c.png");
+    const std::string js = fresh_output("prov_a.json"), js2 = fresh_output("prov_b.json");
+    const std::string args = " --width 16 --height 12 --spp 4 --seed 7 --max-depth 6 --quiet";
+    Result r = run_mlt("prov_a", "render " + cornell() + args + " -o " + quote(a) + " --stats " + quote(js));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    const std::string scene = std::filesystem::canonical(mlt_test::scene_path("cornell.gltf")).string();
+    auto in = OIIO::ImageInput::open(a);
+    ASSERT_TRUE(in);
+    const OIIO::ImageSpec spec = in->spec();
+    in->close();
+    EXPECT_FALSE(spec.get_string_attribute("mlt:version").empty());
+    EXPECT_EQ(spec.get_string_attribute("mlt:scene"), scene);
+    EXPECT_EQ(spec.get_string_attribute("mlt:scene_fnv1a64"), mlt::file_fnv1a64(scene));
+    EXPECT_EQ(spec.get_string_attribute("mlt:scene_fnv1a64").size(), 16u);
+    EXPECT_EQ(spec.get_string_attribute("mlt:resolution"), "16x12");
+    EXPECT_EQ(spec.get_string_attribute("mlt:integrator"), "pt");
+    EXPECT_EQ(spec.get_string_attribute("mlt:seed"), "7");
+    EXPECT_EQ(spec.get_string_attribute("mlt:samples"), std::to_string(16 * 12 * 4));
+    EXPECT_NE(spec.get_string_attribute("mlt:command").find("--spp 4 --seed 7"), std::string::npos)
+        << spec.get_string_attribute("mlt:command");
+    EXPECT_FALSE(spec.get_string_attribute("mlt:devices").empty());
+    nlohmann::json j = nlohmann::json::parse(read_all(js), nullptr, false);
+    ASSERT_FALSE(j.is_discarded()) << read_all(js);
+    EXPECT_EQ(j["integrator"], "pt") << "the stats around the record are kept";
+    ASSERT_TRUE(j.contains("run")) << read_all(js);
+    EXPECT_EQ(j["run"]["seed"], "7");
+    EXPECT_EQ(j["run"]["args"][0], scene);
+
+    r = run_mlt("prov_b", "render --from-stats " + quote(js) + " -o " + quote(b) + " --stats " + quote(js2));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    int w1, h1, w2, h2;
+    std::vector<float> ia = mlt::read_image(a, &w1, &h1), ib = mlt::read_image(b, &w2, &h2);
+    ASSERT_EQ(w2, 16);
+    ASSERT_EQ(h2, 12);
+    EXPECT_EQ(ia, ib) << "the same image, bit for bit";
+    nlohmann::json j2 = nlohmann::json::parse(read_all(js2), nullptr, false);
+    EXPECT_EQ(j2["run"]["command"], "mlt render " + scene + args + " -o " + b + " --stats " + js2)
+        << "the new run records the arguments it ran with, the recorded outputs left out";
+
+    r = run_mlt("prov_png", "render --from-stats " + quote(js) + " -o " + quote(png));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    in = OIIO::ImageInput::open(png);
+    ASSERT_TRUE(in);
+    EXPECT_EQ(in->spec().get_string_attribute("mlt:seed"), "7") << "a PNG text chunk";
+    in->close();
+    Result bad = run_mlt("prov_bad", "render --from-stats " + quote(a));
+    expect_one_line_error(bad, {"prov_a.exr", "not a JSON file"});
+    EXPECT_EQ(bad.rc, 2);
+    bad = run_mlt("prov_bad2", "render --from-stats " + cornell());
+    expect_one_line_error(bad, {"cornell.gltf", "records no render arguments"});
+    EXPECT_EQ(bad.rc, 2);
 }
 
 // mlt info: the caustic scene's figures (its triangles, its glass, its two light triangles and their

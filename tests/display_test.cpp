@@ -64,25 +64,24 @@ TEST(Display, UnknownCurveIsAnError) {
     EXPECT_THROW(check_display(d), InputError);
 }
 
-// EXR stays linear: --exposure and --tonemap change PNGs only.
+// EXR stays linear: --exposure and --tonemap change PNGs only, and with a
+// linear output they are refused (one line, exit 2) rather than dropped.
 TEST(Display, LinearOutputsAreUntouched) {
     mlt_test::ensure_tmp_dir();
     std::string a = mlt_test::tmp_path("display_a.exr"), b = mlt_test::tmp_path("display_b.exr");
     std::string pa = mlt_test::tmp_path("display_a.png"), pb = mlt_test::tmp_path("display_b.png");
     std::string scene = mlt_test::scene_path("cornell.gltf"), common = " --width 16 --height 16 --spp 4 --quiet --seed 3 -o ";
     int rc = 0;
-    mlt_test::run_mlt("render " + scene + common + a, &rc);
-    ASSERT_EQ(rc, 0);
-    mlt_test::run_mlt("render " + scene + common + b + " --exposure 3 --tonemap agx", &rc);
-    ASSERT_EQ(rc, 0);
+    for (const char* opt : {" --exposure 3", " --tonemap agx"}) {
+        std::string out = mlt_test::run_mlt("render " + scene + common + b + opt, &rc);
+        EXPECT_EQ(WEXITSTATUS(rc), 2) << opt << ": " << out;
+        EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
+    }
     mlt_test::run_mlt("render " + scene + common + pa, &rc);
+    ASSERT_EQ(rc, 0);
     mlt_test::run_mlt("render " + scene + common + pb + " --exposure 3 --tonemap agx", &rc);
+    ASSERT_EQ(rc, 0);
     int w, h;
-    // The same seed gives the same image up to the order of the film's float
-    // atomic adds.
-    auto ia = read_image(a, &w, &h), ib = read_image(b, &w, &h);
-    ASSERT_EQ(ia.size(), ib.size());
-    for (size_t i = 0; i < ia.size(); ++i) ASSERT_NEAR(ia[i], ib[i], 1e-5 * (1 + std::fabs(ia[i]))) << i;
     EXPECT_NE(read_image(pa, &w, &h), read_image(pb, &w, &h));
     std::string out = mlt_test::run_mlt("render " + scene + common + pa + " --tonemap bogus", &rc);
     EXPECT_NE(rc, 0);

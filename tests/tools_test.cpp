@@ -8,8 +8,13 @@
 
 #include <sys/wait.h>
 
+#include <OpenImageIO/imageio.h>
+#include <cmath>
+
 #include "common.h"
+#include "error_image.h"
 #include "error_log.h"
+#include "film.h"
 #include "metrics.h"
 
 using namespace mlt;
@@ -116,6 +121,82 @@ TEST(Tools, ReferenceVarianceMatchesTheSpreadOfIndependentReferences) {
     EXPECT_LT(left / own, 1.6);
     out = mlt_test::run_mlt("compare " + a + " " + b + " --variance " + mlt_test::scene_path("cornell.gltf"), &rc);
     EXPECT_EQ(WEXITSTATUS(rc), 1) << "a variance that is not an image: " << out;
+}
+
+// `compare --diff` on a known pair: a 4x2 reference of 1s and an image equal
+// to it but in three pixels (10% high, 3x, NaN). Each pixel's colour is the
+// ramp's at log10 of its relative error between the scale's ends (0.001, 1),
+// errors at or above 1 the last colour, NaN magenta; a bar below. `--crop`
+// measures one pixel: relMSE 0.1^2 / 1.01. An 8-bit sRGB PNG of 0.5 is decoded
+// (read as linear it would be 188/255 = 0.737, relMSE 0.22 against 0.5).
+TEST(Tools, CompareDiffCropAndSrgb) {
+    mlt_test::ensure_tmp_dir();
+    const std::string ref = mlt_test::unique_tmp(mlt_test::tmp_path("cmp_ref.exr"));
+    const std::string img = mlt_test::unique_tmp(mlt_test::tmp_path("cmp_img.exr"));
+    const std::string diff = mlt_test::unique_tmp(mlt_test::tmp_path("cmp_diff.png"));
+    std::vector<float> r(4 * 2 * 3, 1.0f), x = r;
+    for (int c = 0; c < 3; ++c) {
+        x[3 * 1 + c] = 1.1f;
+        x[3 * 2 + c] = 3.0f;
+        x[3 * 5 + c] = NAN;
+    }
+    write_image(ref, 4, 2, r);
+    write_image(img, 4, 2, x);
+    int rc = 0;
+    std::string out = mlt_test::run_mlt("compare " + img + " " + ref + " --diff " + diff, &rc);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("1 pixels at or above 1, 1 not finite"), std::string::npos) << out;
+    auto in = OIIO::ImageInput::open(diff);
+    ASSERT_TRUE(in) << diff;
+    const int w = in->spec().width, h = in->spec().height;
+    ASSERT_EQ(w, 4);
+    ASSERT_EQ(h, 2 + 1 + 6) << "the picture, a one-row gap, a 6-row bar";
+    EXPECT_NE(in->spec().get_string_attribute("ImageDescription").find("log scale from 0.001"), std::string::npos);
+    std::vector<unsigned char> px((size_t)w * h * 3);
+    ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::UINT8, px.data()));
+    in->close();
+    auto at = [&](int i) { return std::vector<int>{px[3 * i], px[3 * i + 1], px[3 * i + 2]}; };
+    auto ramp = [](double t) {
+        unsigned char c[3];
+        error_ramp((float)t, c);
+        return std::vector<int>{c[0], c[1], c[2]};
+    };
+    EXPECT_EQ(ramp(0), (std::vector<int>{68, 1, 84})) << "dark blue first";
+    EXPECT_EQ(ramp(1), (std::vector<int>{253, 231, 37})) << "yellow last";
+    EXPECT_EQ(at(0), ramp(0)) << "no error: the first colour";
+    const double e1 = 0.1 / std::sqrt(1.01);
+    EXPECT_EQ(at(1), ramp((std::log10(e1) + 3) / 3)) << "10% off";
+    EXPECT_EQ(at(2), ramp(1)) << "an error of 2: the last colour";
+    EXPECT_EQ(at(5), (std::vector<int>{255, 0, 255})) << "NaN";
+    EXPECT_EQ(at(4 * 8), ramp(0)) << "the bar's last row starts at the low end";
+    EXPECT_EQ(at(4 * 8 + 3), ramp(1)) << "and ends at the high end";
+    EXPECT_EQ(at(4 * 3 + 3), (std::vector<int>{255, 255, 255})) << "a tick at 1, the bar's right end";
+
+    out = mlt_test::run_mlt("compare " + img + " " + ref + " --crop 1,0,1,1", &rc);
+    ASSERT_EQ(rc, 0) << out;
+    double rel = -1;
+    size_t p = out.find("relMSE ");
+    ASSERT_NE(p, std::string::npos) << out;
+    ASSERT_EQ(std::sscanf(out.c_str() + p, "relMSE %lf", &rel), 1) << out;
+    EXPECT_NEAR(rel, 0.01 / 1.01, 1e-5) << out;
+    for (const char* bad : {"--crop 3,0,2,1", "--crop 1,2,3", "--crop 0,0,0,1", "--diff-range 1,0.1", "--diff d.exr"}) {
+        out = mlt_test::run_mlt("compare " + img + " " + ref + " " + bad, &rc);
+        EXPECT_EQ(WEXITSTATUS(rc), 2) << bad << ": " << out;
+        EXPECT_EQ(mlt_test::error_lines(out), 1) << bad << ": " << out;
+    }
+
+    const std::string png = mlt_test::unique_tmp(mlt_test::tmp_path("cmp_half.png"));
+    const std::string half = mlt_test::unique_tmp(mlt_test::tmp_path("cmp_half.exr"));
+    write_image(png, 4, 2, std::vector<float>(24, 0.5f));
+    write_image(half, 4, 2, std::vector<float>(24, 0.5f));
+    out = mlt_test::run_mlt("compare " + png + " " + half, &rc);
+    ASSERT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("decoded from sRGB"), std::string::npos) << out;
+    p = out.find("relMSE ");
+    ASSERT_NE(p, std::string::npos) << out;
+    ASSERT_EQ(std::sscanf(out.c_str() + p, "relMSE %lf", &rel), 1) << out;
+    EXPECT_LT(rel, 1e-4) << "one 8-bit step near 0.5 is 0.4%: " << out;
+    for (const auto& f : {ref, img, diff, png, half}) std::remove(f.c_str());
 }
 
 // bdpt makes references too (independent samples); a chain integrator does not.

@@ -20,9 +20,11 @@
 #include "cluster.h"
 #include "device.h"
 #include "film.h"
+#include "error_image.h"
 #include "error_log.h"
 #include "metrics.h"
 #include "population.h"
+#include "provenance.h"
 #include "render.h"
 #include "scene.h"
 #include "settings.h"
@@ -47,15 +49,19 @@ static const char* kUsage =
     "       mlt --version                      the commit this build was configured from\n"
     "       mlt bench [SCENE...] [--device LIST] [--json FILE] [--seconds S] [--width W --height H] [--rays-only]\n"
     "                                          rays/s (ours vs Embree, same rays), samples/s, chain stage times, build times\n"
-    "       mlt compare IMAGE REFERENCE [--variance VAR.exr]\n"
-    "                                          relMSE, RMSE, MAPE and mean luminance against a reference; with the\n"
-    "                                          reference's variance, also relMSE less the reference's own noise\n"
+    "       mlt compare IMAGE REFERENCE [--variance VAR.exr] [--crop X,Y,W,H] [--diff D.png [--diff-range LO,HI]]\n"
+    "                                          relMSE, RMSE, MAPE and mean luminance against a reference (8-bit files\n"
+    "                                          sRGB-decoded); with the reference's variance, also relMSE less the\n"
+    "                                          reference's own noise; --crop measures one region; --diff writes a\n"
+    "                                          false-colour picture of the per-pixel relative error, log scale\n"
+    "                                          from LO to HI [0.001,1]\n"
     "       mlt reference SCENE -o REF.exr [--time S | --spp N] [--parts N] [--variance VAR.exr] [render options]\n"
     "                                          a long pt (or --integrator bdpt) reference in N independent parts [2]; their\n"
     "                                          spread estimates its remaining relMSE and, with --variance, the\n"
     "                                          variance of every pixel\n"
     "\n"
     "render options:\n"
+    "  --from-stats S.json   run again what S recorded (its scene and arguments; options given here win)\n"
     "  -o, --output FILE     image to write; format from the extension: .png/.jpg (sRGB), .exr/.hdr/.pfm (linear) [out.png]\n"
     "  --exposure EV         8-bit outputs: scale by 2^EV before the tone curve [0]\n"
     "  --tonemap NAME        8-bit outputs: clamp, aces (Narkowicz's fit) or agx [clamp]; linear outputs are untouched\n"
@@ -217,36 +223,114 @@ static int cmd_bench(int argc, char** argv) {
     return run_bench(b);
 }
 
+// "A,B,..." as n numbers, each checked by `one`; a usage error otherwise.
+template <class F>
+static std::vector<double> parse_tuple(const std::string& opt, const char* v, size_t n, const std::string& what, F one) {
+    std::vector<double> out;
+    std::string s = v;
+    for (size_t p = 0; p <= s.size();) {
+        size_t q = s.find(',', p);
+        if (q == std::string::npos) q = s.size();
+        out.push_back(one(s.substr(p, q - p)));
+        p = q + 1;
+    }
+    if (out.size() != n) usage_error(opt + " '" + v + "': expected " + what);
+    return out;
+}
+
 static int cmd_compare(int argc, char** argv) {
-    std::string var_path;
+    std::string var_path, diff_path;
     std::vector<std::string> files;
+    std::vector<double> crop, range = {1e-3, 1.0};
     for (int i = 2; i < argc; ++i) {
         std::string a = argv[i];
-        if (a == "--variance") {
-            if (i + 1 >= argc) usage_error("--variance needs a value");
-            var_path = argv[++i];
+        auto next = [&]() -> const char* {
+            if (i + 1 >= argc) usage_error(a + " needs a value");
+            return argv[++i];
+        };
+        if (a == "--variance") var_path = next();
+        else if (a == "--diff") diff_path = next();
+        else if (a == "--crop") {
+            const char* v = next();
+            crop = parse_tuple(a, v, 4, "X,Y,W,H (whole numbers, W and H at least 1)",
+                               [&](const std::string& t) { return (double)parse_int(a, t.c_str(), 0, 1e6); });
+            if (crop[2] < 1 || crop[3] < 1) usage_error(a + " '" + v + "': W and H must be at least 1");
+        } else if (a == "--diff-range") {
+            const char* v = next();
+            range = parse_tuple(a, v, 2, "LO,HI with 0 < LO < HI",
+                                [&](const std::string& t) { return parse_number(a, t.c_str(), 1e-30, 1e30); });
+            if (!(range[0] < range[1])) usage_error(a + " '" + v + "': expected LO,HI with 0 < LO < HI");
         } else if (!a.empty() && a[0] == '-') usage_error("unknown compare option " + a);
         else files.push_back(a);
     }
     if (files.size() != 2) usage_error("compare needs IMAGE and REFERENCE");
+    if (!diff_path.empty()) {
+        std::string ext = diff_path.substr(std::min(diff_path.size(), diff_path.find_last_of('.')));
+        for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
+        if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".tif" && ext != ".tiff" && ext != ".bmp")
+            usage_error("--diff " + diff_path + ": the error picture is an 8-bit image (.png, .jpg, .tif, .bmp)");
+        try {
+            check_output_folder(diff_path);
+        } catch (const InputError& e) {
+            usage_error(e.what());
+        }
+    }
     int w1, h1, w2, h2;
-    auto a = read_image(files[0], &w1, &h1);
-    auto b = read_image(files[1], &w2, &h2);
+    bool s1 = false, s2 = false;
+    auto a = read_image(files[0], &w1, &h1, &s1);
+    auto b = read_image(files[1], &w2, &h2, &s2);
+    // 8-bit files hold display values: compared as the linear radiance they encode, clipped where it was above 1.
+    for (int k = 0; k < 2; ++k)
+        if (k ? s2 : s1)
+            std::printf("%s: 8-bit, decoded from sRGB to linear (values above 1 were clipped when it was written; compare "
+                        ".exr files for radiance)\n",
+                        files[k].c_str());
     if (w1 != w2 || h1 != h2)
         throw InputError(files[0] + " is " + std::to_string(w1) + "x" + std::to_string(h1) + " but " + files[1] + " is " +
                          std::to_string(w2) + "x" + std::to_string(h2));
+    std::vector<float> v;
+    if (!var_path.empty()) {
+        int w3, h3;
+        v = read_image(var_path, &w3, &h3);
+        if (w3 != w2 || h3 != h2) throw InputError(var_path + " is not the size of the reference " + files[1]);
+    }
+    int w = w1, h = h1;
+    if (!crop.empty()) {
+        const int x = (int)crop[0], y = (int)crop[1], cw = (int)crop[2], ch = (int)crop[3];
+        if (x + cw > w1 || y + ch > h1)
+            usage_error("--crop " + std::to_string(x) + "," + std::to_string(y) + "," + std::to_string(cw) + "," +
+                        std::to_string(ch) + ": outside the " + std::to_string(w1) + "x" + std::to_string(h1) + " images");
+        a = crop_rgb(a, w1, x, y, cw, ch);
+        b = crop_rgb(b, w1, x, y, cw, ch);
+        if (!v.empty()) v = crop_rgb(v, w1, x, y, cw, ch);
+        w = cw;
+        h = ch;
+        std::printf("in the %dx%d region at (%d, %d):\n", cw, ch, x, y);
+    }
     ImageError e = image_error(a, b);
     std::printf("relMSE %.6g  RMSE %.6g  MAPE %.6g  mean luminance %.6g vs %.6g (%+.3f%%)\n", e.rel_mse, e.rmse, e.mape,
                 e.mean_lum, e.ref_mean_lum, 100.0 * (e.mean_lum / e.ref_mean_lum - 1.0));
-    if (!var_path.empty()) {
+    if (!v.empty()) {
         // The image and the reference are independent, so E[(x - r)^2] is the
         // image's own error plus the reference's variance: subtract the latter
         // (its per-pixel estimate from `mlt reference --variance`).
-        int w3, h3;
-        auto v = read_image(var_path, &w3, &h3);
-        if (w3 != w2 || h3 != h2) throw InputError(var_path + " is not the size of the reference " + files[1]);
         double ref = reference_rel_mse(b, v);
         std::printf("relMSE less the reference's own noise %.6g (the reference adds %.3g)\n", e.rel_mse - ref, ref);
+    }
+    if (!diff_path.empty()) {
+        std::vector<float> err = relative_error_map(a, b);
+        std::vector<float> sorted;
+        for (float x : err)
+            if (std::isfinite(x)) sorted.push_back(x);
+        std::sort(sorted.begin(), sorted.end());
+        auto q = [&](double p) { return sorted.empty() ? 0.0 : (double)sorted[(size_t)(p * (sorted.size() - 1))]; };
+        const size_t above = sorted.end() - std::lower_bound(sorted.begin(), sorted.end(), (float)range[1]);
+        write_error_image(diff_path, w, h, err, ErrorImageScale{range[0], range[1]});
+        std::printf("%s: per-pixel relative error sqrt(mean over rgb of (x - r)^2 / (r^2 + 0.01)), log scale %s (dark "
+                    "blue) to %s (yellow), a tick per power of ten on the bar below; median %.3g, 99th percentile %.3g, "
+                    "%zu pixels at or above %s, %zu not finite (magenta)\n",
+                    diff_path.c_str(), num(range[0]).c_str(), num(range[1]).c_str(), q(0.5), q(0.99), above,
+                    num(range[1]).c_str(), err.size() - sorted.size());
     }
     return 0;
 }
@@ -347,8 +431,36 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
 }
 
 static RenderSettings parse_render(int argc, char** argv, int first) {
+    // --from-stats S.json: the arguments S recorded, less its outputs (-o, --stats, --log, ...: the run writes
+    // where this command line says, never over the files it reproduces), then the rest of this command line.
+    for (int i = first; i < argc; ++i)
+        if (std::string(argv[i]) == "--from-stats") {
+            if (i + 1 >= argc) usage_error("--from-stats needs a value");
+            std::vector<std::string> recorded, args;
+            std::string hash;
+            try {
+                recorded = args_from_stats(argv[i + 1], &hash);
+            } catch (const InputError& e) {
+                usage_error(e.what());
+            }
+            static const std::vector<std::string> outputs = {"-o", "--output", "--stats", "--log", "--save-every", "--variance"};
+            for (size_t k = 0; k < recorded.size(); ++k) {
+                if (std::find(outputs.begin(), outputs.end(), recorded[k]) != outputs.end()) ++k;
+                else args.push_back(recorded[k]);
+            }
+            for (int k = first; k < argc; ++k)
+                if (k != i && k != i + 1) args.push_back(argv[k]);
+            std::vector<char*> av = {argv[0]};
+            for (std::string& a : args) av.push_back(a.data());
+            RenderSettings st = parse_render((int)av.size(), av.data(), 1);
+            if (!hash.empty() && file_fnv1a64(st.scene) != hash)
+                std::fprintf(stderr, "warning: %s has changed since %s recorded it (its hash differs)\n", st.scene.c_str(),
+                             argv[i + 1]);
+            return st;
+        }
     RenderSettings st;
     std::vector<std::string> given;
+    int scene_at = -1;
     for (int i = first; i < argc; ++i) {
         std::string a = argv[i];
         auto next = [&]() -> const char* {
@@ -432,13 +544,21 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--no-depth-sort") st.depth_sort = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a + nearest(a, usage_options()));
-        else if (st.scene.empty()) st.scene = a;
-        else usage_error("more than one scene given ('" + st.scene + "' and '" + a + "')");
+        else if (st.scene.empty()) {
+            st.scene = a;
+            scene_at = i;
+        } else usage_error("more than one scene given ('" + st.scene + "' and '" + a + "')");
     }
     if (st.scene.empty()) {
         st.scene = MLT_DEFAULT_SCENE;
         if (!std::ifstream(st.scene)) st.scene = "scenes/cornell.gltf";
     }
+    // The arguments as run, for the outputs' record: the scene by its absolute path, first.
+    char* abs = ::realpath(st.scene.c_str(), nullptr);
+    st.args = {abs ? std::string(abs) : st.scene};
+    std::free(abs);
+    for (int i = first; i < argc; ++i)
+        if (i != scene_at) st.args.push_back(argv[i]);
     check_command_line(st, given);
     return st;
 }
@@ -659,7 +779,8 @@ static int cmd_render(RenderSettings st) {
         if (rs.warning.empty() && black && rs.error.empty())
             rs.warning = rs.integrator + ": no path carried light to the camera: the image is black (no light reaches the view)";
         if (!rs.warning.empty()) std::fprintf(stderr, "warning: %s\n", rs.warning.c_str());
-        write_image(st.output, film.width, film.height, img, st.display);
+        const Metadata record = run_record(st, rs, film.width, film.height, MLT_VERSION);
+        write_image(st.output, film.width, film.height, img, st.display, record);
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
     std::printf("%s\n%s", rs.summary().c_str(), rs.extra_text.c_str());
@@ -667,7 +788,7 @@ static int cmd_render(RenderSettings st) {
     if (!st.stats_json.empty()) {
         std::ofstream f(st.stats_json);
         if (!f) throw InputError(st.stats_json + ": cannot write statistics");
-        f << rs.json();
+        f << with_run_record(rs.json(), run_record(st, rs, film.width, film.height, MLT_VERSION), st.args);
     }
     if (!rs.error.empty()) {
         std::fprintf(stderr, "mlt: error: %s\n", rs.error.c_str());

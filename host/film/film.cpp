@@ -89,7 +89,8 @@ static void write_pfm(const std::string& path, int width, int height, const std:
     if (!ok) throw InputError(path + ": write failed");
 }
 
-void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb, const DisplayTransform& dt) {
+void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb, const DisplayTransform& dt,
+                 const Metadata& meta) {
     check_image_format(path);
     if (lower_ext(path) == "pfm") return write_pfm(path, width, height, rgb);
     bool hdr = is_hdr_ext(lower_ext(path));
@@ -97,30 +98,43 @@ void write_image(const std::string& path, int width, int height, const std::vect
     if (!out) throw InputError(path + ": OpenImageIO cannot write this format: " + OIIO::geterror());
     if (hdr) {
         OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::FLOAT);
+        for (const auto& [k, v] : meta) spec.attribute(k, v);
         if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());
         if (!out->write_image(OIIO::TypeDesc::FLOAT, rgb.data())) throw InputError(path + ": write failed: " + out->geterror());
     } else {
         std::vector<uint8_t> px = to_display(rgb, dt);
         OIIO::ImageSpec spec(width, height, 3, OIIO::TypeDesc::UINT8);
         spec.attribute("oiio:ColorSpace", "sRGB");
+        for (const auto& [k, v] : meta) spec.attribute(k, v);
         if (!out->open(path, spec)) throw InputError(path + ": cannot open for writing: " + out->geterror());
         if (!out->write_image(OIIO::TypeDesc::UINT8, px.data())) throw InputError(path + ": write failed: " + out->geterror());
     }
     out->close();
 }
 
-std::vector<float> read_image(const std::string& path, int* width, int* height) {
+// The sRGB transfer function's inverse (IEC 61966-2-1).
+static float srgb_decode(float v) { return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f); }
+
+std::vector<float> read_image(const std::string& path, int* width, int* height, bool* decoded_srgb) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) throw InputError(path + ": cannot read image: " + OIIO::geterror());
     const auto& spec = in->spec();
     *width = spec.width;
     *height = spec.height;
     int nc = spec.nchannels;
+    // Integer pixels (PNG, JPEG, 8/16-bit TIFF) hold display-encoded values unless the file says they are linear.
+    const std::string cs = spec.get_string_attribute("oiio:ColorSpace");
+    const bool linear_named = cs == "Linear" || cs == "linear" || cs == "scene_linear" || cs == "lin_srgb";
+    const bool srgb = !spec.format.is_floating_point() && !linear_named;
+    if (decoded_srgb) *decoded_srgb = srgb;
     std::vector<float> all((size_t)spec.width * spec.height * nc);
     if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw InputError(path + ": read failed: " + in->geterror());
     std::vector<float> rgb((size_t)spec.width * spec.height * 3);
     for (size_t i = 0; i < (size_t)spec.width * spec.height; ++i)
-        for (int c = 0; c < 3; ++c) rgb[3 * i + c] = all[i * nc + std::min(c, nc - 1)];
+        for (int c = 0; c < 3; ++c) {
+            float v = all[i * nc + std::min(c, nc - 1)];
+            rgb[3 * i + c] = srgb ? srgb_decode(v) : v;
+        }
     return rgb;
 }
 

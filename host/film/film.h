@@ -1,6 +1,7 @@
 // film.h: the host film (double accumulation of device passes) and image output.
 #pragma once
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "display.h"
@@ -38,14 +39,18 @@ double filter_coverage_1d(const FilterSpec& f, int x, int n);
 // Throws InputError on an unknown extension or a write failure.
 // 8-bit outputs go through `dt` (exposure, tone curve; display.h); linear ones
 // are written as they are.
+// `meta`: text attributes (name, value) for formats that hold them (EXR, PNG, TIFF, JPEG).
+using Metadata = std::vector<std::pair<std::string, std::string>>;
 void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb,
-                 const DisplayTransform& dt = DisplayTransform());
+                 const DisplayTransform& dt = DisplayTransform(), const Metadata& meta = {});
 // Throws InputError unless `path` names a format write_image supports.
 void check_image_format(const std::string& path);
 // Throws InputError unless the folder `path` would be written in exists and is writable.
 void check_output_folder(const std::string& path);
-// Reads an image as linear rgb (for references). Throws InputError.
-std::vector<float> read_image(const std::string& path, int* width, int* height);
+// Reads an image as linear rgb (references, environment maps). Integer pixels
+// (8-bit PNG, JPEG, ...) are sRGB-decoded unless the file names them linear;
+// *decoded_srgb (when given) says whether they were. Throws InputError.
+std::vector<float> read_image(const std::string& path, int* width, int* height, bool* decoded_srgb = nullptr);
 
 // "box" or "gaussian"; throws InputError otherwise.
 FilterSpec make_filter(const std::string& name);
