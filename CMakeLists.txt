@@ -61,13 +61,14 @@ endif()
 add_executable(mlt host/app/cli.cpp)
 target_link_libraries(mlt PRIVATE mlt_lib)
 target_compile_definitions(mlt PRIVATE MLT_DEFAULT_SCENE="${CMAKE_SOURCE_DIR}/scenes/cornell.gltf")
-# mlt --version: the commit the build was configured from ("unknown" outside a git checkout)
-execute_process(COMMAND git -C "${CMAKE_SOURCE_DIR}" describe --always --dirty
-                OUTPUT_VARIABLE MLT_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT MLT_VERSION)
-  set(MLT_VERSION "unknown")
-endif()
-target_compile_definitions(mlt PRIVATE MLT_VERSION="${MLT_VERSION}")
+# mlt --version and the outputs' record: the commit, checked at every build (cmake/version.cmake)
+set(MLT_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/mlt_version.h)
+add_custom_target(mlt_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${MLT_VERSION_HEADER} -P ${CMAKE_SOURCE_DIR}/cmake/version.cmake
+  BYPRODUCTS ${MLT_VERSION_HEADER}
+  COMMENT "Checking the commit for mlt --version")
+add_dependencies(mlt mlt_version)
+target_include_directories(mlt PRIVATE ${CMAKE_BINARY_DIR}/generated)
 
 enable_testing()
 add_subdirectory(tests)

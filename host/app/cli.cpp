@@ -29,6 +29,7 @@
 #include "scene.h"
 #include "settings.h"
 
+#include "mlt_version.h"  // generated at every build (cmake/version.cmake)
 #ifndef MLT_VERSION
 #define MLT_VERSION "unknown"
 #endif
@@ -735,6 +736,7 @@ static int cmd_render(RenderSettings st) {
     // Under mpirun every rank renders its share (its seed, its part of
     // --spp) and rank 0 writes the merged image (host/dist/cluster.h).
     Cluster& cluster = Cluster::instance();
+    const RenderSettings asked = st;  // the outputs record the command line's settings, not this rank's share
     cluster.split(st);
     Prepared p = prepare(st);
     const Scene& scene = p.scene;
@@ -779,7 +781,8 @@ static int cmd_render(RenderSettings st) {
         if (rs.warning.empty() && black && rs.error.empty())
             rs.warning = rs.integrator + ": no path carried light to the camera: the image is black (no light reaches the view)";
         if (!rs.warning.empty()) std::fprintf(stderr, "warning: %s\n", rs.warning.c_str());
-        const Metadata record = run_record(st, rs, film.width, film.height, MLT_VERSION);
+        Metadata record = run_record(asked, rs, film.width, film.height, MLT_VERSION);
+        record.push_back({"mlt:ranks", std::to_string(cluster.size())});
         write_image(st.output, film.width, film.height, img, st.display, record);
         std::fprintf(stderr, "wrote %s%s\n", st.output.c_str(), rs.error.empty() ? "" : " (partial)");
     }
@@ -788,7 +791,9 @@ static int cmd_render(RenderSettings st) {
     if (!st.stats_json.empty()) {
         std::ofstream f(st.stats_json);
         if (!f) throw InputError(st.stats_json + ": cannot write statistics");
-        f << with_run_record(rs.json(), run_record(st, rs, film.width, film.height, MLT_VERSION), st.args);
+        Metadata record = run_record(asked, rs, film.width, film.height, MLT_VERSION);
+        record.push_back({"mlt:ranks", std::to_string(cluster.size())});
+        f << with_run_record(rs.json(), record, st.args);
     }
     if (!rs.error.empty()) {
         std::fprintf(stderr, "mlt: error: %s\n", rs.error.c_str());

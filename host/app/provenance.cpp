@@ -40,6 +40,12 @@ std::string shell_join(const std::vector<std::string>& args) {
     return out;
 }
 
+static std::string number(double x) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.10g", x);
+    return b;
+}
+
 Metadata run_record(const RenderSettings& st, const RenderStats& rs, int width, int height, const char* version) {
     char when[32];
     std::time_t now = std::time(nullptr);
@@ -56,7 +62,7 @@ Metadata run_record(const RenderSettings& st, const RenderStats& rs, int width, 
             {"mlt:integrator", st.integrator},
             {"mlt:seed", std::to_string(st.seed)},
             {"mlt:spp", std::to_string(st.spp)},
-            {"mlt:time_limit", std::to_string(st.time_limit)},
+            {"mlt:time_limit", number(st.time_limit)},
             {"mlt:max_depth", std::to_string(st.max_depth)},
             {"mlt:devices", devices},
             {"mlt:seconds", secs},
