@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <initializer_list>
+#include <set>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -492,6 +493,28 @@ TEST(Cli, SaveEveryWritesWhileRendering) {
         EXPECT_NE(r.out.find("saved the image so far"), std::string::npos) << r.out;
         EXPECT_FALSE(std::filesystem::exists(hidden)) << hidden;
     }
+}
+
+// One list of options (issue 26 item 2): every option `mlt --help` names is
+// in the README, and every --option the README names is one `--help` knows,
+// so neither can drift from the other unseen.
+TEST(Cli, ReadmeAndHelpNameTheSameOptions) {
+    Result r = run_mlt("help", "--help");
+    ASSERT_EQ(r.rc, 0);
+    auto options = [](const std::string& text) {
+        std::set<std::string> out;
+        for (size_t p = text.find("--"); p != std::string::npos; p = text.find("--", p + 2)) {
+            size_t e = p + 2;
+            while (e < text.size() && (std::isalnum((unsigned char)text[e]) || text[e] == '-')) ++e;
+            if (e > p + 2 && std::islower((unsigned char)text[p + 2])) out.insert(text.substr(p, e - p));
+            p = e - 2;
+        }
+        return out;
+    };
+    const std::set<std::string> help = options(r.out), readme = options(read_all(std::string(MLT_SOURCE_DIR) + "/README.md"));
+    ASSERT_GT(help.size(), 40u) << r.out;
+    for (const auto& o : help) EXPECT_TRUE(readme.count(o)) << o << " is in --help but not in README.md";
+    for (const auto& o : readme) EXPECT_TRUE(help.count(o)) << o << " is in README.md but not in --help";
 }
 
 // Reproducible outputs (issue 26 item 4): the EXR's header, a PNG's text
