@@ -15,6 +15,7 @@ struct RenderSettings {
     std::string output = "out.png";
     std::string integrator = "pt";     // pt | bdpt | pssmlt | mmlt | pmc
     std::string devices = "0";         // indices or "all"
+    int threads = 0;                   // CPU devices: compute units to use (0: all)
     std::string filter = "box";        // box | gaussian
     std::string camera;                // glTF camera or node name
     std::string stats_json;            // write statistics here

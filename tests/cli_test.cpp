@@ -251,6 +251,34 @@ TEST(Cli, DevicesListsAtLeastOne) {
     auto ls = lines(r.out);
     ASSERT_GE(ls.size(), 1u);
     EXPECT_EQ(ls[0].rfind("0: ", 0), 0u) << ls[0];
+    EXPECT_NE(ls[0].find("default (--device 0)"), std::string::npos) << ls[0];
+    for (const auto& l : ls)
+        EXPECT_TRUE(l.find(": CPU | ") != std::string::npos || l.find(": GPU | ") != std::string::npos ||
+                    l.find(": accelerator | ") != std::string::npos || l.find(": other | ") != std::string::npos)
+            << "the kind first: " << l;
+}
+
+// --threads N: the CPU device as an OpenCL sub-device of N compute units
+// (PoCL's pthread device here; the scene line names the partition); more
+// than the device has is one line naming its count; 0 is a usage error.
+TEST(Cli, ThreadsLimitsTheCpuDevice) {
+    Result d = run_mlt("threads_devices", "devices");
+    unsigned units = 0;
+    const size_t at = d.out.find(" compute units");
+    ASSERT_NE(at, std::string::npos) << d.out;
+    units = (unsigned)std::atoi(d.out.c_str() + d.out.rfind("| ", at) + 2);
+    ASSERT_GE(units, 1u) << d.out;
+    if (d.out.find("0: CPU") != 0) GTEST_SKIP() << "device 0 is not a CPU: " << d.out;
+    std::string png = fresh_output("cli_threads.png");
+    Result r = run_mlt("threads", "render " + cornell() + " --width 16 --height 16 --spp 2 --threads 1 -o " + quote(png) + " --quiet");
+    ASSERT_EQ(r.rc, 0) << r.err;
+    expect_png(png, 16, 16);
+    if (units > 1)
+        EXPECT_NE(r.err.find("(1 of " + std::to_string(units) + " compute units)"), std::string::npos) << r.err;
+    Result over = run_mlt("threads_over", "render " + cornell() + " --width 16 --height 16 --spp 2 --threads " +
+                                              std::to_string(units + 1) + " -o " + quote(png) + " --quiet");
+    expect_one_line_error(over, {"--threads", std::to_string(units) + " compute units"});
+    EXPECT_EQ(run_mlt("threads_zero", "render " + cornell() + " --threads 0 -o " + quote(png)).rc, 2);
 }
 
 TEST(Cli, RenderWritesPng) {

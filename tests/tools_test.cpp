@@ -16,6 +16,7 @@
 #include "error_log.h"
 #include "film.h"
 #include "metrics.h"
+#include "render.h"
 
 using namespace mlt;
 
@@ -197,6 +198,18 @@ TEST(Tools, CompareDiffCropAndSrgb) {
     ASSERT_EQ(std::sscanf(out.c_str() + p, "relMSE %lf", &rel), 1) << out;
     EXPECT_LT(rel, 1e-4) << "one 8-bit step near 0.5 is 0.4%: " << out;
     for (const auto& f : {ref, img, diff, png, half}) std::remove(f.c_str());
+}
+
+// The progress line: the share done, the seconds, the rate and the time left
+// (seconds x (1 - f) / f), in minutes or hours when long; without a stop
+// condition only the seconds and the rate.
+TEST(Progress, LineShowsRateAndEta) {
+    EXPECT_EQ(progress_text(0.25, 10.0, 2.5e6, "samples"), " 25.0%  10.0 s  250k samples/s  ETA 30 s");
+    EXPECT_EQ(progress_text(0.02, 60.0, 1.2e9, "mutations"), "  2.0%  60.0 s  20.0M mutations/s  ETA 49 min");
+    EXPECT_EQ(progress_text(0.001, 60.0, 1e3, "samples"), "  0.1%  60.0 s  17 samples/s  ETA 16.6 h");
+    EXPECT_EQ(progress_text(-1, 3.0, 3.69e6, "samples"), "3.0 s  1.23M samples/s");
+    EXPECT_EQ(progress_text(0.0, 0.0, 0, "samples"), "  0.0%  0.0 s");
+    EXPECT_EQ(progress_text(1.0, 5.0, 10, "samples"), "100.0%  5.0 s  2 samples/s");
 }
 
 // bdpt makes references too (independent samples); a chain integrator does not.

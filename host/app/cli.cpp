@@ -94,7 +94,8 @@ static const char* kUsage =
     "  --env-intensity S     scale the environment [1]\n"
     "  --features generic    build the program with every feature instead of the scene's\n"
     "  --stats FILE          write statistics as JSON\n"
-    "  --quiet               no progress bar\n"
+    "  --quiet               no progress bar (its line: done, seconds, samples or mutations per second, ETA)\n"
+    "  --threads N           CPU devices: use N of their compute units (an OpenCL sub-device) [all]\n"
     "  --reference IMG       log the error against IMG (relMSE, RMSE, MAPE, mean luminance) during the render\n"
     "  --log-every S         seconds between error-log rows [1]\n"
     "  --save-every S        write the image so far to the -o file every S seconds while rendering (written\n"
@@ -197,9 +198,11 @@ static int cmd_devices() {
     auto devs = list_devices();
     for (size_t i = 0; i < devs.size(); ++i) {
         const auto& d = devs[i];
-        std::printf("%zu: %s | %s | %s | driver %s | %u compute units | %llu MiB\n", i, d.name.c_str(),
+        const char* kind = (d.type & CL_DEVICE_TYPE_GPU) ? "GPU" : (d.type & CL_DEVICE_TYPE_CPU) ? "CPU"
+                           : (d.type & CL_DEVICE_TYPE_ACCELERATOR) ? "accelerator" : "other";
+        std::printf("%zu: %s | %s | %s | %s | driver %s | %u compute units | %llu MiB%s\n", i, kind, d.name.c_str(),
                     d.platform_name.c_str(), d.version.c_str(), d.driver.c_str(), d.compute_units,
-                    (unsigned long long)(d.global_mem >> 20));
+                    (unsigned long long)(d.global_mem >> 20), i == 0 ? " | default (--device 0)" : "");
     }
     return 0;
 }
@@ -543,6 +546,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--exposure") st.display.exposure_ev = parse_number(a, next(), -64, 64);
         else if (a == "--tonemap") st.display.tonemap = next();
         else if (a == "--quiet") st.progress = false;
+        else if (a == "--threads") st.threads = (int)parse_int(a, next(), 1, 4096);
         else if (a == "--no-depth-sort") st.depth_sort = false;
         else if (a == "-h" || a == "--help") { std::fputs(kUsage, stdout); std::exit(0); }
         else if (!a.empty() && a[0] == '-') usage_error("unknown option " + a + nearest(a, usage_options()));
@@ -587,7 +591,7 @@ static Prepared prepare(const RenderSettings& st) {
     p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
     for (int i : parse_device_list(st.devices, (int)infos.size())) {
-        p.owned.push_back(std::make_unique<Device>(infos[i]));
+        p.owned.push_back(std::make_unique<Device>(infos[i], st.threads));
         p.devs.push_back(p.owned.back().get());
     }
     if (!speak) return p;

@@ -97,12 +97,35 @@ cl_kernel Program::kernel(const std::string& name) {
     return k;
 }
 
-Device::Device(const DeviceInfo& info) : info_(info) {
+Device::Device(const DeviceInfo& info, int threads) : info_(info) {
     cl_int err = 0;
+    if (threads > 0) {
+        if (!(info.type & CL_DEVICE_TYPE_CPU))
+            throw InputError("--threads " + std::to_string(threads) + ": " + info.name +
+                             " is not a CPU device (--threads limits CPU devices)");
+        if ((cl_uint)threads > info.compute_units)
+            throw InputError("--threads " + std::to_string(threads) + ": " + info.name + " has " +
+                             std::to_string(info.compute_units) + " compute units");
+        if ((cl_uint)threads < info.compute_units) {
+            // OpenCL 1.2 device fission: one sub-device of `threads` compute units
+            const cl_device_partition_property part[] = {CL_DEVICE_PARTITION_BY_COUNTS, (cl_device_partition_property)threads,
+                                                         CL_DEVICE_PARTITION_BY_COUNTS_LIST_END, 0};
+            cl_device_id sub = nullptr;
+            cl_uint n = 0;
+            err = clCreateSubDevices(info.id, part, 1, &sub, &n);
+            if (err != CL_SUCCESS || n != 1)
+                throw InputError("--threads " + std::to_string(threads) + ": " + info.name +
+                                 " cannot be partitioned (clCreateSubDevices: " + std::to_string(err) + ")");
+            sub_device_ = sub;
+            info_.id = sub;
+            info_.compute_units = (cl_uint)threads;
+            info_.name += " (" + std::to_string(threads) + " of " + std::to_string(info.compute_units) + " compute units)";
+        }
+    }
     cl_context_properties props[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)info.platform, 0};
-    ctx_ = clCreateContext(props, 1, &info.id, nullptr, nullptr, &err);
+    ctx_ = clCreateContext(props, 1, &info_.id, nullptr, nullptr, &err);
     CL_CHECK(err);
-    queue_ = clCreateCommandQueue(ctx_, info.id, CL_QUEUE_PROFILING_ENABLE, &err);
+    queue_ = clCreateCommandQueue(ctx_, info_.id, CL_QUEUE_PROFILING_ENABLE, &err);
     CL_CHECK(err);
 }
 
@@ -110,6 +133,7 @@ Device::~Device() {
     programs_.clear();
     if (queue_) clReleaseCommandQueue(queue_);
     if (ctx_) clReleaseContext(ctx_);
+    if (sub_device_) clReleaseDevice(sub_device_);
 }
 
 std::string program_cache_dir() {

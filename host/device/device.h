@@ -71,7 +71,9 @@ private:
 
 class Device {
 public:
-    explicit Device(const DeviceInfo& info);
+    // threads > 0: a CPU device limited to that many compute units (an OpenCL
+    // sub-device partitioned by counts); InputError on a GPU or beyond its units.
+    explicit Device(const DeviceInfo& info, int threads = 0);
     ~Device();
     Device(const Device&) = delete;
     Device& operator=(const Device&) = delete;
@@ -99,6 +101,7 @@ public:
 
 private:
     DeviceInfo info_;
+    cl_device_id sub_device_ = nullptr;  // --threads: the partition info_.id names (released with the device)
     cl_context ctx_ = nullptr;
     cl_command_queue queue_ = nullptr;
     std::map<std::string, std::unique_ptr<Program>> programs_;

@@ -47,7 +47,40 @@ void install_interrupt_handler() {
     std::signal(SIGTERM, on_sigint);
 }
 
-void print_progress(double f, double secs) {
+// 1234567 -> "1.23M"
+static std::string short_count(double x) {
+    char b[32];
+    const char* suffix[] = {"", "k", "M", "G", "T"};
+    int k = 0;
+    while (x >= 1000 && k < 4) {
+        x /= 1000;
+        ++k;
+    }
+    std::snprintf(b, sizeof b, x < 10 && k > 0 ? "%.2f%s" : x < 100 && k > 0 ? "%.1f%s" : "%.0f%s", x, suffix[k]);
+    return b;
+}
+
+std::string progress_text(double f, double secs, double count, const char* unit) {
+    char b[160];
+    std::string out;
+    if (f >= 0) {
+        std::snprintf(b, sizeof b, "%5.1f%%  ", 100.0 * std::min(1.0, f));
+        out += b;
+    }
+    std::snprintf(b, sizeof b, "%.1f s", secs);
+    out += b;
+    if (count > 0 && secs > 0) out += "  " + short_count(count / secs) + " " + unit + "/s";
+    if (f > 0 && f < 1) {
+        const double left = secs * (1 - f) / f;
+        if (left < 90) std::snprintf(b, sizeof b, "  ETA %.0f s", left);
+        else if (left < 5400) std::snprintf(b, sizeof b, "  ETA %.0f min", left / 60);
+        else std::snprintf(b, sizeof b, "  ETA %.1f h", left / 3600);
+        out += b;
+    }
+    return out;
+}
+
+void print_progress(double f, double secs, double count, const char* unit) {
     const int width = 30;
     // Into a file or a pipe: one plain line every 5 seconds instead of redraws.
     static const bool tty = isatty(fileno(stderr)) != 0;
@@ -55,18 +88,13 @@ void print_progress(double f, double secs) {
         static double next = 5.0;
         if (secs < next) return;
         next = secs + 5.0;
-        if (f < 0) std::fprintf(stderr, "progress: %.1f s\n", secs);
-        else std::fprintf(stderr, "progress: %.1f%% after %.1f s\n", 100.0 * std::min(1.0, f), secs);
+        std::fprintf(stderr, "progress: %s\n", progress_text(f, secs, count, unit).c_str());
         std::fflush(stderr);
         return;
     }
-    if (f < 0) {
-        std::fprintf(stderr, "\r[%-*s] %7.1fs", width, "...", secs);
-    } else {
-        int n = (int)(std::min(1.0, f) * width);
-        std::string bar(n, '#');
-        std::fprintf(stderr, "\r[%-*s] %5.1f%% %7.1fs", width, bar.c_str(), 100.0 * std::min(1.0, f), secs);
-    }
+    std::string bar = f < 0 ? std::string("...") : std::string((size_t)(std::min(1.0, f) * width), '#');
+    // padded so that a shorter line overwrites all of the last one
+    std::fprintf(stderr, "\r[%-*s] %-48s", width, bar.c_str(), progress_text(f, secs, count, unit).c_str());
     std::fflush(stderr);
 }
 
@@ -293,7 +321,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
-            ctx.progress(f, sh.clock.elapsed());
+            ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples");
         }
         if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
         if (ctx.saver && sh.done_samples.load() > 0) ctx.saver->tick(sh.clock.elapsed(), snapshot);
