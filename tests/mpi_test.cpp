@@ -79,30 +79,28 @@ TEST_P(MpiFurnace, TwoRanksGiveTheFurnaceValue) {
 INSTANTIATE_TEST_SUITE_P(Integrators, MpiFurnace, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"));
 
 // At the same total samples, two ranks give the error one process gives:
-// relMSE against a 16384 spp reference of the 24x24 Cornell box, pt and
-// pssmlt at 256 spp in all. Over 1728 pixel channels the relMSE of one
-// render varies by about 5% (pt) and more for the chains (their b); the
-// ratio must be within [0.7, 1.4].
+// relMSE against the committed 48x48 reference of the Cornell box
+// (tests/data/ref_cornell_48.exr: pt, 32768 spp, max depth 8, as these
+// renders), pt and pssmlt at 256 spp in all. Over 6912 pixel channels the
+// relMSE of one render varies by a few per cent (pt) and more for the chains
+// (their b); the ratio must be within [0.7, 1.4]. (It rendered a 24x24
+// reference of its own at 16384 spp before: most of the test's time.)
 TEST(Mpi, TwoRanksMatchOneAtEqualSamples) {
 #ifndef MLT_HAVE_MPI
     GTEST_SKIP() << "built without MPI";
 #else
-    std::string ref = mlt_test::tmp_path("mpi_ref.exr");
-    int rc = 0;
-    std::string out = mlt_test::run_mlt("reference " + mlt_test::scene_path("cornell.gltf") +
-                                            " --width 24 --height 24 --spp 16384 --quiet --seed 77 -o " + ref,
-                                        &rc);
-    ASSERT_EQ(rc, 0) << out;
+    std::string out;
     int w = 0, h = 0;
-    auto r = mlt::read_image(ref, &w, &h);
+    auto r = mlt::read_image(std::string(MLT_SOURCE_DIR) + "/tests/data/ref_cornell_48.exr", &w, &h);
+    ASSERT_EQ(w, 48);
     for (const char* it : {"pt", "pssmlt"}) {
         double rel[2];
         for (int np = 1; np <= 2; ++np) {
             std::string img = mlt_test::tmp_path("mpi_eq_" + std::to_string(np) + ".exr");
-            rc = mpirun("-np " + std::to_string(np) + " {mlt}", "render " + mlt_test::scene_path("cornell.gltf") +
-                                                                  " --width 24 --height 24 --spp 256 --quiet --integrator " +
-                                                                  it + " -o " + img,
-                        &out);
+            int rc = mpirun("-np " + std::to_string(np) + " {mlt}", "render " + mlt_test::scene_path("cornell.gltf") +
+                                                                      " --width 48 --height 48 --max-depth 8 --spp 256 --quiet "
+                                                                      "--integrator " + it + " -o " + img,
+                            &out);
             ASSERT_EQ(rc, 0) << out;
             rel[np - 1] = mlt::image_error(mlt::read_image(img, &w, &h), r).rel_mse;
         }

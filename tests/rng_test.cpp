@@ -77,22 +77,34 @@ size_t shared_windows(uint streams, uint len, uint W, Fill fill, At at, size_t* 
     // (value << 32) | (stream << 17 | position): 15 + 17 bits of id.
     std::vector<unsigned long long> mins;
     mins.reserve((size_t)streams * len / 4);
-    std::vector<uint> x(len);
+    std::vector<uint> x(len), q(len);
     for (uint c = 0; c < streams; ++c) {
         fill(c, x.data());
-        std::deque<uint> q;  // positions of non-decreasing values: sliding-window minimum
+        // q[head, tail): positions of non-decreasing values, the sliding window's minimum first
+        size_t head = 0, tail = 0;
         uint last = ~0u;
         for (uint k = 0; k < len; ++k) {
-            while (!q.empty() && x[q.back()] > x[k]) q.pop_back();  // leftmost minimum kept on ties
-            q.push_back(k);
-            if (q.front() + W <= k) q.pop_front();
-            if (k + 1 >= W && q.front() != last) {
-                last = q.front();
+            while (tail > head && x[q[tail - 1]] > x[k]) --tail;  // leftmost minimum kept on ties
+            q[tail++] = k;
+            if (q[head] + W <= k) ++head;
+            if (k + 1 >= W && q[head] != last) {
+                last = q[head];
                 mins.push_back(((unsigned long long)x[last] << 32) | ((unsigned long long)c << 17) | last);
             }
         }
     }
-    std::sort(mins.begin(), mins.end());
+    // Equal values side by side: an LSD radix sort on the value (the high 32 bits), two 16-bit passes
+    // (the order within a value does not matter; std::sort took half of the test's 9 s).
+    {
+        std::vector<unsigned long long> tmp(mins.size());
+        for (int shift = 32; shift < 64; shift += 16) {
+            std::vector<size_t> count(65537, 0);
+            for (unsigned long long m : mins) ++count[((m >> shift) & 0xffffu) + 1];
+            for (size_t b = 1; b < count.size(); ++b) count[b] += count[b - 1];
+            for (unsigned long long m : mins) tmp[count[(m >> shift) & 0xffffu]++] = m;
+            mins.swap(tmp);
+        }
+    }
     size_t equal = 0, shared = 0;
     for (size_t i = 0; i < mins.size();) {
         size_t j = i + 1;
