@@ -27,7 +27,11 @@ LoadedScene load(const std::string& path, int width, int height, const mlt::EnvS
     lo.width = width;
     lo.height = height;
     LoadedScene ls{mlt::load_gltf(path, lo), {}};
-    mlt::light_scene(ls.scene, env);
+    // A file with no lights: the uniform white sky of radiance 1 the analytic answers assume, not the
+    // CLI's studio light (its own tests: EnvCli).
+    mlt::EnvSpec white;
+    white.has_color = true;
+    mlt::light_scene(ls.scene, env.any() || !ls.scene.lights.empty() ? env : white);
     ls.bvh = mlt::build_bvh(ls.scene);
     return ls;
 }

@@ -24,8 +24,9 @@ void ensure_tmp_dir();
 // The first OpenCL device (PoCL in CI), created once per process.
 mlt::Device& device();
 
-// Loads a scene, lights it as the CLI does (light_scene: `env`, or uniform
-// white when it has no lights) and builds its BVH at a given resolution.
+// Loads a scene, lights it (light_scene with `env`; a file with no lights and
+// no `env` gets the uniform white sky of radiance 1, not the CLI's studio
+// light) and builds its BVH at a given resolution.
 struct LoadedScene {
     mlt::Scene scene;
     mlt::FlatBvh bvh;

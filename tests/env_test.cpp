@@ -270,17 +270,22 @@ TEST_P(EnvAnalytic, MapWithABrightPatch) {
 
 INSTANTIATE_TEST_SUITE_P(Integrators, EnvAnalytic, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"));
 
-// The CLI: a file with no lights renders (exit 0) under the white sky with one
-// warning saying so; a missing or broken map is a one-line error naming it.
-TEST(EnvCli, NoLightsMeansAWhiteSkyAndBadMapsAreErrors) {
+// The CLI: a file with no lights renders (exit 0) under the default studio
+// light with one warning saying so, and under --env-color 1,1,1 as the
+// analytic white sky (albedo 0.5 under radiance 1: 0.5); a missing or broken
+// map is a one-line error naming it.
+TEST(EnvCli, NoLightsMeansTheStudioLightAndBadMapsAreErrors) {
     std::string scene = quad_scene(), out_img = mlt_test::tmp_path("env_nolights.exr");
     int rc = 0;
     std::string out = mlt_test::run_mlt("render " + scene + " --width 8 --height 8 --spp 4 --quiet -o " + out_img, &rc);
     EXPECT_EQ(rc, 0) << out;
-    EXPECT_NE(out.find("uniform white environment"), std::string::npos) << out;
+    EXPECT_NE(out.find("default studio light"), std::string::npos) << out;
+    out = mlt_test::run_mlt("render " + scene + " --width 8 --height 8 --spp 64 --quiet --env-color 1,1,1 -o " + out_img, &rc);
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_EQ(out.find("no lights"), std::string::npos) << "a light was asked for: " << out;
     int w = 0, h = 0;
     auto img = read_image(out_img, &w, &h);
-    EXPECT_NEAR(mlt_test::mean_luminance(img), 0.5, 0.05);  // albedo 0.5 under radiance 1
+    EXPECT_NEAR(mlt_test::mean_luminance(img), 0.5, 0.02);  // albedo 0.5 under radiance 1
     for (const std::string& bad : {std::string("no_such_map.exr"), scene}) {
         out = mlt_test::run_mlt("render " + scene + " --width 8 --height 8 --spp 4 --quiet --env " + bad + " -o " + out_img, &rc);
         EXPECT_NE(rc, 0) << out;
@@ -290,6 +295,56 @@ TEST(EnvCli, NoLightsMeansAWhiteSkyAndBadMapsAreErrors) {
     out = mlt_test::run_mlt("render " + scene + " --width 8 --height 8 --spp 4 --quiet --env-color 1,2 -o " + out_img, &rc);
     EXPECT_NE(rc, 0) << out;
     EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
+}
+
+// The default light shows shape (issue 25 item 6): under the uniform white
+// sky a white diffuse object is exactly as bright as the background; under
+// the studio light its pixels differ from the background's by at least 20%
+// in mean luminance. Object and background pixels come from a mask: the
+// same view at --max-depth 0 under a white sky (1 where the sky is seen, 0
+// on the object; pixels in between left out). On a white Lambertian square
+// in the middle of the view, and on every sample model of
+// ../shared/gltf-samples that has no lights, when that folder is there.
+TEST(EnvCli, DefaultLightShowsTheObjectAgainstTheBackground) {
+    MiniGltf g;
+    int m = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":0,)"
+                                R"("roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}}})");
+    g.add_quad({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, {0, 0, 1}, m);
+    g.set_camera({0, 0, 3}, 0.8f);
+    std::vector<std::string> scenes = {mlt_test::tmp_path("env_white_square.gltf")};
+    std::ofstream(scenes[0]) << g.json();
+    const std::string samples = std::string(MLT_SOURCE_DIR) + "/../shared/gltf-samples";
+    for (const char* name : {"AnimatedTriangle", "Box", "BoxAnimated", "BoxTextured", "BoxVertexColors", "Cameras",
+                             "SimpleMeshes", "SimpleSkin", "SimpleSparseAccessor"})
+        if (std::ifstream(samples + "/" + name + ".gltf")) scenes.push_back(samples + "/" + name + ".gltf");
+    for (const std::string& scene : scenes) {
+        const std::string mask = mlt_test::unique_tmp(mlt_test::tmp_path("env_mask.exr"));
+        const std::string img = mlt_test::unique_tmp(mlt_test::tmp_path("env_studio.exr"));
+        int rc = 0;
+        std::string out = mlt_test::run_mlt("render " + scene + " --width 48 --height 48 --spp 4 --max-depth 0 --env-color 1,1,1 --quiet -o " + mask, &rc);
+        ASSERT_EQ(rc, 0) << out;
+        out = mlt_test::run_mlt("render " + scene + " --width 48 --height 48 --spp 16 --quiet -o " + img, &rc);
+        ASSERT_EQ(rc, 0) << out;
+        EXPECT_NE(out.find("default studio light"), std::string::npos) << scene << ": " << out;
+        int w = 0, h = 0;
+        auto mk = read_image(mask, &w, &h), px = read_image(img, &w, &h);
+        double obj = 0, bg = 0;
+        int n_obj = 0, n_bg = 0;
+        for (size_t p = 0; p < px.size() / 3; ++p) {
+            const double l = mlt_test::mean_luminance(std::vector<float>(px.begin() + 3 * p, px.begin() + 3 * p + 3));
+            if (mk[3 * p + 1] < 0.01f) { obj += l; ++n_obj; }
+            else if (mk[3 * p + 1] > 0.99f) { bg += l; ++n_bg; }
+        }
+        ASSERT_GT(n_obj, 10) << scene;
+        ASSERT_GT(n_bg, 10) << scene;
+        obj /= n_obj;
+        bg /= n_bg;
+        std::printf("%s: object %.3f (%d px), background %.3f (%d px), ratio %.2f\n",
+                    scene.substr(scene.rfind('/') + 1).c_str(), obj, n_obj, bg, n_bg, obj / bg);
+        EXPECT_GT(std::fabs(obj / bg - 1.0), 0.2) << scene;
+        std::remove(mask.c_str());
+        std::remove(img.c_str());
+    }
 }
 
 // COLOR_0 on the device: a Lambertian quad of base colour 0.8 whose vertices

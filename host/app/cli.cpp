@@ -88,7 +88,7 @@ static const char* kUsage =
     "                        perspective or orthographic [the first in the scene]\n"
     "  --filter NAME         pixel filter: box or gaussian (radius 1.5 px) [box]\n"
     "  --env FILE            environment light: an equirectangular map (.exr, .hdr; +Y up, the map's centre\n"
-    "                        toward -Z), importance sampled [a scene with no lights: uniform white, radiance 1]\n"
+    "                        toward -Z), importance sampled [a scene with no lights: a studio sun and sky]\n"
     "  --env-color R,G,B     uniform environment of this radiance (or a tint of --env's map)\n"
     "  --env-rotate DEG      turn the environment about +Y [0]\n"
     "  --env-intensity S     scale the environment [1]\n"

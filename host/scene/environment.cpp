@@ -1,6 +1,7 @@
 // environment.cpp: the environment light (kernels/shared/env.h): a uniform
 // colour or an equirectangular map read through OpenImageIO, with the
 // piecewise-constant distribution its sampling uses.
+#include <algorithm>
 #include <cmath>
 
 #include "environment.h"
@@ -62,10 +63,10 @@ void add_environment(Scene& s, const EnvSpec& e) {
     l.radiance = make_float4(c[0] * e.intensity, c[1] * e.intensity, c[2] * e.intensity, 0);
     double mean = 1;
     s.env.clear();
-    if (!e.file.empty()) {
-        int w = 0, h = 0;
-        std::vector<float> rgb = read_image(e.file, &w, &h);
-        if (w < 1 || h < 1) throw InputError(e.file + ": the environment map is empty");
+    if (!e.file.empty() || !e.map.empty()) {
+        int w = e.map_w, h = e.map_h;
+        std::vector<float> rgb = e.map.empty() ? read_image(e.file, &w, &h) : e.map;
+        if (w < 1 || h < 1 || rgb.size() != (size_t)w * h * 3) throw InputError(e.file + ": the environment map is empty");
         for (float& v : rgb) {
             if (std::isnan(v) || std::isinf(v)) throw InputError(e.file + ": the environment map has non-finite texels");
             v = std::max(v, 0.0f);
@@ -85,15 +86,49 @@ void add_environment(Scene& s, const EnvSpec& e) {
     finalize_lights(s);
 }
 
+EnvSpec studio_sky() {
+    // 64 x 32 texels, rows from the zenith (v = 0) to the nadir: the sky from (0.20, 0.23, 0.28) at the
+    // zenith to (0.36, 0.37, 0.38) at the horizon, the ground 0.10 (slightly warm) below it.
+    EnvSpec e;
+    e.map_w = 64;
+    e.map_h = 32;
+    e.map.resize((size_t)e.map_w * e.map_h * 3);
+    const float zenith[3] = {0.20f, 0.23f, 0.28f}, horizon[3] = {0.36f, 0.37f, 0.38f}, ground[3] = {0.11f, 0.10f, 0.09f};
+    for (int y = 0; y < e.map_h; ++y) {
+        const float v = (y + 0.5f) / e.map_h;  // theta / pi
+        const float t = std::min(1.0f, v * 2.0f);  // 0 at the zenith, 1 at the horizon
+        for (int x = 0; x < e.map_w; ++x)
+            for (int c = 0; c < 3; ++c)
+                e.map[3 * ((size_t)y * e.map_w + x) + c] = v < 0.5f ? zenith[c] + (horizon[c] - zenith[c]) * t * t : ground[c];
+    }
+    return e;
+}
+
+Light studio_sun(const Camera& c) {
+    // It travels from above, behind and left of the camera toward what it sees.
+    const float4 f = c.forward, u = c.up, r = c.right;
+    float d[3] = {0.55f * f.x - 0.65f * u.x + 0.45f * r.x, 0.55f * f.y - 0.65f * u.y + 0.45f * r.y,
+                  0.55f * f.z - 0.65f * u.z + 0.45f * r.z};
+    const float n = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    Light l{};
+    l.type = LIGHT_DIRECTIONAL;
+    l.tri = -1;
+    l.p0 = make_float4(d[0] / n, d[1] / n, d[2] / n, 0);
+    l.radiance = make_float4(kStudioSun, kStudioSun * 0.97f, kStudioSun * 0.92f, 0);
+    return l;
+}
+
 void light_scene(Scene& s, const EnvSpec& e) {
     if (e.any()) {
         add_environment(s, e);
         return;
     }
     if (!s.lights.empty()) return;
-    add_environment(s, EnvSpec{});
-    s.warnings.push_back(s.source + ": the scene has no lights; lit by a uniform white environment of radiance 1 "
-                         "(--env FILE or --env-color R,G,B to choose another)");
+    s.lights.push_back(studio_sun(s.camera));
+    add_environment(s, studio_sky());  // (recomputes the pick probabilities of both)
+    s.warnings.push_back(s.source + ": the scene has no lights; lit by the default studio light: a sun over the "
+                         "camera's left shoulder and a dim grey sky over a darker ground (--env-color 1,1,1 for a "
+                         "uniform white sky, --env FILE for a map)");
 }
 
 }  // namespace mlt
