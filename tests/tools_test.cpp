@@ -10,6 +10,7 @@
 
 #include <OpenImageIO/imageio.h>
 #include <cmath>
+#include <random>
 
 #include "common.h"
 #include "error_image.h"
@@ -37,7 +38,8 @@ TEST(ErrorLog, RowsAgainstReference) {
     std::string header, row, extra;
     std::getline(f, header);
     std::getline(f, row);
-    EXPECT_EQ(header, "seconds,samples,relmse,rmse,mape,mean_luminance");
+    EXPECT_EQ(header, "seconds,samples,relmse,rmse,mape,mean_luminance,est_relmse");
+    EXPECT_EQ(row.substr(row.size() - 4), ",nan") << "no estimate was given: " << row;
     EXPECT_FALSE(std::getline(f, extra)) << "one row expected";
     // Pixel 0 is off by 1 in each channel: relMSE = (3 * 1 / 1.01) / 6.
     double s, rel, rmse, mape, lum;
@@ -210,6 +212,77 @@ TEST(Progress, LineShowsRateAndEta) {
     EXPECT_EQ(progress_text(-1, 3.0, 3.69e6, "samples"), "3.0 s  1.23M samples/s");
     EXPECT_EQ(progress_text(0.0, 0.0, 0, "samples"), "  0.0%  0.0 s");
     EXPECT_EQ(progress_text(1.0, 5.0, 10, "samples"), "100.0%  5.0 s  2 samples/s");
+}
+
+// The reference-free estimate on synthetic halves: 64x64 pixels of value
+// 0.5, halves of n/2 samples each with Gaussian noise of per-sample standard
+// deviation s, so the full mean's true relMSE is s^2 / n / (0.25 + 0.01). The
+// estimate of 12288 pixel channels is within 5% of it (its own spread is
+// sqrt(2 / 12288) = 1.3%). A firefly (one sample of 400 in one half of one
+// pixel) adds its own squared error (200/n)^2 / 0.26 to that pixel: the
+// estimate sees it within 10% (with the pixel's own value as the reference's
+// stand-in it saw 1/1500 of it); and with one half empty there is none.
+TEST(ErrorEstimate, HalvesGiveTheFullMeansRelMse) {
+    const int w = 64, h = 64;
+    const double n = 64, s = 0.3, r = 0.5;
+    std::mt19937 rng(7);
+    std::normal_distribution<double> g(0.0, s / std::sqrt(n / 2));
+    std::vector<float> full(3 * w * h), half(3 * w * h);
+    for (size_t i = 0; i < full.size(); ++i) {
+        const double a = r + g(rng), b = r + g(rng);
+        half[i] = (float)a;
+        full[i] = (float)((a + b) / 2);
+    }
+    const double truth = s * s / n / (r * r + 0.01);
+    const double e = half_image_rel_mse(full, n, half, n / 2, w, h);
+    std::printf("estimate %.5g, true %.5g (ratio %.3f)\n", e, truth, e / truth);
+    EXPECT_NEAR(e / truth, 1.0, 0.05);
+    const size_t p = 3 * (20 * w + 30) + 1;
+    const double spike = 400.0 / (n / 2);  // one sample of 400 in a half of n / 2
+    half[p] += (float)spike;
+    full[p] += (float)(spike / 2);
+    const double with = half_image_rel_mse(full, n, half, n / 2, w, h);
+    const double firefly = (spike / 2) * (spike / 2) / (r * r + 0.01) / full.size();
+    std::printf("firefly: estimate rose by %.5g, its own relMSE share %.5g\n", with - e, firefly);
+    EXPECT_NEAR((with - e) / firefly, 1.0, 0.1);
+    EXPECT_LT(half_image_rel_mse(full, n, half, n, w, h), 0) << "the other half is empty";
+}
+
+// --target-error on pt and bdpt: the render stops once the estimate reaches
+// the target, and the true relMSE against the committed 48x48 reference (pt,
+// 32768 spp, depth 8; its own noise is ~1e-5 here) is at most 1.5x the target
+// and not far below it: the estimate is conservative (Owen-scrambled Sobol'
+// points make the full image better than two independent halves say: 1.2-1.4x
+// on the Cornell box), so [1/3, 1.5] x the target. The chains are refused.
+TEST(ErrorEstimate, TargetErrorStopsNearTheTarget) {
+    auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 48, 48);
+    int w = 0, h = 0;
+    auto ref = read_image(std::string(MLT_SOURCE_DIR) + "/tests/data/ref_cornell_48.exr", &w, &h);
+    const double target = 0.001;
+    for (const char* integ : {"pt", "bdpt"}) {
+        RenderSettings st;
+        st.integrator = integ;
+        st.max_depth = 8;
+        st.target_error = target;
+        st.time_limit = 60;  // a guard: it stops in a few seconds
+        RenderStats rs;
+        auto img = mlt_test::render_image(ls, st, &rs);
+        const double truth = mlt_test::rel_mse(img, ref);
+        std::printf("%s: stopped after %.2f s, %llu samples; estimate %.4g, true relMSE %.4g (target %g)\n", integ,
+                    rs.seconds, rs.samples, rs.est_rel_mse, truth, target);
+        EXPECT_NE(rs.extra_text.find("stopped at --target-error"), std::string::npos) << integ << ": " << rs.extra_text;
+        EXPECT_GE(rs.est_rel_mse, 0) << integ;
+        EXPECT_LE(rs.est_rel_mse, target * 1.05) << integ << ": the last estimate, taken after the stop";
+        EXPECT_LT(truth, 1.5 * target) << integ;
+        EXPECT_GT(truth, target / 3) << integ;
+    }
+    int rc = 0;
+    std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") +
+                                            " --integrator pssmlt --target-error 0.01 --quiet -o " +
+                                            mlt_test::tmp_path("target_pssmlt.exr"),
+                                        &rc);
+    EXPECT_EQ(WEXITSTATUS(rc), 2) << out;
+    EXPECT_NE(out.find("--target-error"), std::string::npos) << out;
 }
 
 // bdpt makes references too (independent samples); a chain integrator does not.

@@ -74,6 +74,8 @@ static const char* kUsage =
     "                        and point lights) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
+    "  --target-error E      pt, bdpt: stop when the relMSE estimated from two half-images (no reference) reaches E;\n"
+    "                        with --time or --spp, whichever comes first [off]\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
@@ -100,9 +102,9 @@ static const char* kUsage =
     "  --log-every S         seconds between error-log rows [1]\n"
     "  --save-every S        write the image so far to the -o file every S seconds while rendering (written\n"
     "                        beside it and renamed over it; under MPI rank 0 writes the merged image) [off]\n"
-    "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance)\n"
+    "  --log FILE            write the error log as CSV (seconds,samples,relmse,rmse,mape,mean_luminance,est_relmse)\n"
     "\n"
-    "Markov-chain options (pssmlt, mmlt, pmc):\n"
+    "Markov-chain options (pssmlt, mmlt, pmc, erpt, mlt; each names the integrators it applies to):\n"
     "  --chains N            population size [pssmlt: expected mutations / 50000, at least compute units x\n"
     "                        work-group x 8 (CPU) or 16 (GPU), at most 1/4 of device memory; pmc: that least number]\n"
     "  --bootstrap N         pssmlt, mmlt: bootstrap samples for b and the chain starts [100 per chain, mmlt at\n"
@@ -373,6 +375,7 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
         {"--perturb-share", {"mlt", "pmc"}},
         {"--manifold", {"mlt", "pmc"}},
         {"--mnee", {"pt", "bdpt"}},
+        {"--target-error", {"pt", "bdpt"}},
         {"--weight-floor", {"pmc"}},
         {"--jump-cap", {"pmc"}},
         {"--adapt-rate", {"pmc", "erpt", "mlt"}},
@@ -478,6 +481,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         else if (a == "--hybrid") st.hybrid = parse_number(a, next(), 0, 0.99);
         else if (a == "--spp") st.spp = (int)parse_int(a, next(), 1, 1e8);
         else if (a == "--time") st.time_limit = parse_number(a, next(), 1e-3, 1e7);
+        else if (a == "--target-error") st.target_error = parse_number(a, next(), 1e-9, 1e3);
         else if (a == "--max-depth") st.max_depth = (int)parse_int(a, next(), 0, 100000);
         else if (a == "--rr-depth") st.rr_depth = (int)parse_int(a, next(), 0, 100000);
         else if (a == "--sampler") st.sampler = next();

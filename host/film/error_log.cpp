@@ -18,7 +18,7 @@ ErrorLog::ErrorLog(const std::string& reference, int width, int height, double i
     if (!csv_path.empty()) {
         csv_ = std::fopen(csv_path.c_str(), "w");
         if (!csv_) throw InputError(csv_path + ": cannot write the error log");
-        std::fprintf(csv_, "seconds,samples,relmse,rmse,mape,mean_luminance\n");
+        std::fprintf(csv_, "seconds,samples,relmse,rmse,mape,mean_luminance,est_relmse\n");
     }
 }
 
@@ -35,8 +35,11 @@ void ErrorLog::tick(double seconds, unsigned long long samples, const std::funct
     if (img.size() != ref_.size()) return;
     ImageError e = image_error(img, ref_);
     char buf[256];
-    std::snprintf(buf, sizeof buf, "%.3f,%llu,%.6g,%.6g,%.6g,%.6g", seconds, samples, e.rel_mse, e.rmse, e.mape,
-                  e.mean_lum);
+    const double est = estimate_ ? estimate_() : -1.0;
+    char est_s[32] = "nan";
+    if (est >= 0) std::snprintf(est_s, sizeof est_s, "%.6g", est);
+    std::snprintf(buf, sizeof buf, "%.3f,%llu,%.6g,%.6g,%.6g,%.6g,%s", seconds, samples, e.rel_mse, e.rmse, e.mape,
+                  e.mean_lum, est_s);
     last_ = buf;
     if (csv_) {
         std::fprintf(csv_, "%s\n", buf);

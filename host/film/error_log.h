@@ -1,11 +1,13 @@
 // error_log.h: error against run time. During a render, every `interval`
 // seconds, the current image is compared with a reference and one CSV row is
 // written: elapsed seconds, samples (or mutations), relMSE, RMSE, MAPE, mean
-// luminance.
+// luminance, and the renderer's own estimate of relMSE without the reference
+// (pt and bdpt: from two half-images; nan where there is none).
 #pragma once
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "metrics.h"
@@ -24,6 +26,8 @@ public:
     // `force`). `image` is only called then.
     void tick(double seconds, unsigned long long samples, const std::function<std::vector<float>()>& image,
               bool force = false);
+    // The reference-free estimate of relMSE (half_image_rel_mse; negative: none) for the rows' last column.
+    void set_estimate(std::function<double()> f) { estimate_ = std::move(f); }
     const std::string& last_line() const { return last_; }
     double seconds_spent() const { return spent_; }  // time taken by the logging itself
 
@@ -32,6 +36,7 @@ private:
     double interval_, next_;
     std::FILE* csv_ = nullptr;
     std::string last_;
+    std::function<double()> estimate_;
     double spent_ = 0;
 };
 

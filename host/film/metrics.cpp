@@ -1,5 +1,6 @@
 #include "metrics.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "error.h"
@@ -29,6 +30,36 @@ ImageError image_error(const std::vector<float>& x, const std::vector<float>& r)
     e.mean_lum = mean_luminance(x);
     e.ref_mean_lum = mean_luminance(r);
     return e;
+}
+
+double half_image_rel_mse(const std::vector<float>& full, double n, const std::vector<float>& half, double n_half, int width,
+                          int height) {
+    const double nb = n - n_half;
+    if (!(n_half > 0) || !(nb > 0) || full.size() != half.size() || full.size() != (size_t)width * height * 3 || full.empty())
+        return -1;
+    const double w = n_half * nb / (n * n);
+    double e = 0;
+    float win[9];
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
+            for (int c = 0; c < 3; ++c) {
+                const size_t i = 3 * ((size_t)y * width + x) + c;
+                // the reference's stand-in: the median of the 3x3 pixels around (fewer at the border), which a
+                // firefly in this pixel does not move
+                int k = 0;
+                for (int dy = -1; dy <= 1; ++dy)
+                    for (int dx = -1; dx <= 1; ++dx) {
+                        const int xx = x + dx, yy = y + dy;
+                        if (xx >= 0 && yy >= 0 && xx < width && yy < height) win[k++] = full[3 * ((size_t)yy * width + xx) + c];
+                    }
+                std::nth_element(win, win + k / 2, win + k);
+                const double m = full[i], a = half[i], b = (n * m - n_half * a) / nb;
+                // ... or the smaller half where both halves see more (a highlight smaller than 3x3 pixels:
+                // the light seen through glass), which a firefly in one half does not move either
+                const double r = std::max((double)win[k / 2], std::min(a, b));
+                e += w * (a - b) * (a - b) / (r * r + 0.01);
+            }
+    return e / full.size();
 }
 
 double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var) {

@@ -19,6 +19,18 @@ template <class T>
 inline double luminance(const T* rgb) {
     return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2];
 }
+// relMSE of an image estimated without a reference, from two independent
+// halves of its samples (issue 25 item 4): `full` is the mean of all n
+// samples per pixel, `half` the mean of n_half of them, so the other half's
+// mean is (n full - n_half half) / (n - n_half). For independent halves a, b
+// the full mean's variance is (a - b)^2 n_a n_b / n^2 in expectation, divided
+// here as relMSE divides its squared error, by r^2 + 0.01, with the larger of
+// the median of the image's 3x3 pixels around and the smaller half's value in
+// place of the reference r (the pixel's own value would hold a firefly the
+// estimate must see; neither of these moves with a firefly in one half). -1 when either half is
+// empty. Both images width x height, 3 floats per pixel.
+double half_image_rel_mse(const std::vector<float>& full, double n, const std::vector<float>& half, double n_half, int width,
+                          int height);
 // What a reference r with per-pixel, per-channel variance var adds to the
 // expected relMSE of any independent image measured against it.
 double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var);

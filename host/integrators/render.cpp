@@ -1,4 +1,5 @@
 #include "render.h"
+#include "metrics.h"
 
 #include <unistd.h>
 
@@ -150,6 +151,10 @@ std::string RenderStats::summary() const {
                   integrator.c_str(), seconds, samples, unit, samples / s, unit, rays, rays / s, build_seconds,
                   build_cached ? " (cached)" : "", interrupted ? ", interrupted" : "");
     std::string out = buf;
+    if (est_rel_mse >= 0) {
+        std::snprintf(buf, sizeof buf, "\nestimated relMSE %.4g (from two half-images, no reference)", est_rel_mse);
+        out += buf;
+    }
     if (devices.size() > 1) {
         std::string lines = device_lines(devices, seconds);
         out += "\n" + lines.substr(0, lines.size() - 1);
@@ -163,6 +168,7 @@ std::string RenderStats::json() const {
       << ",\n  \"build_seconds\": " << build_seconds << ",\n  \"build_cached\": " << (build_cached ? "true" : "false")
       << ",\n  \"samples\": " << samples << ",\n  \"uniform_samples\": " << uniform_samples << ",\n  \"rays\": " << rays
       << ",\n  \"interrupted\": " << (interrupted ? "true" : "false");
+    if (est_rel_mse >= 0) o << ",\n  \"estimated_rel_mse\": " << est_rel_mse;
     if (!extra_json.empty()) o << ",\n" << extra_json;
     if (!devices.empty()) {
         std::vector<DeviceFigures> f = device_figures(devices, seconds);
@@ -188,6 +194,9 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct SampleShared {
     std::mutex mu;
     Film* film;
+    Film half;                      // every other flush: one of two independent halves (the error estimate)
+    unsigned long long half_samples = 0;  // per-pixel samples in `half`
+    unsigned long long flushes = 0;
     std::atomic<unsigned long long> next_sample{0};
     std::atomic<unsigned long long> done_samples{0};  // per-pixel samples merged into the film
     std::atomic<unsigned long long> rays{0};
@@ -239,6 +248,10 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
         dev.fill_zero(rays);
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.film->add(host);
+        if (sh.flushes++ % 2 == 0) {
+            sh.half.add(host);
+            sh.half_samples += pending;
+        }
         sh.done_samples += pending;
         sh.rays += r[0];
         sh.mnee_tries += r[1];
@@ -279,7 +292,10 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
         // the 32-bit ray counter bounds a flush (max_pending samples per pixel).
         if (dt < 0.1 && spp_pass < 64 && spp_pass < integ.max_pending) spp_pass *= 2;
         else if (dt > 0.5 && spp_pass > 1) spp_pass /= 2;
-        if (since(last_flush) > 1.0 || pending + spp_pass > integ.max_pending) flush();
+        // Flushes alternate between the two halves of the error estimate: every eighth of the time so
+        // far (0.05 s to 0.5 s), so that a short render has its four and --target-error is checked early.
+        const double every = std::min(0.5, std::max(0.05, sh.clock.elapsed() / 8));
+        if (since(last_flush) > every || pending + spp_pass > integ.max_pending) flush();
     }
     flush();
     std::lock_guard<std::mutex> lk(sh.mu);
@@ -291,8 +307,9 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
 RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrator& integ) {
     SampleShared sh;
     sh.film = &film;
+    sh.half = Film(film.width, film.height, film.filter);
     const auto& st = ctx.settings;
-    sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 ? 0ull : 16ull);
+    sh.target = st.spp > 0 ? (unsigned long long)st.spp : (st.time_limit > 0 || st.target_error > 0 ? 0ull : 16ull);
     sh.time_limit = st.time_limit;
     for (Device* d : ctx.devices) sh.tally.push_back(DeviceTally{d->info().name});
     std::vector<std::thread> threads;
@@ -316,8 +333,31 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         f.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;
         return f.image();
     };
+    // The reference-free estimate (half_image_rel_mse): the flushes alternate between two halves;
+    // four flushes at least (two per half) before it is believed. One process only (MPI ranks hold parts).
+    auto estimate = [&]() -> double {
+        std::lock_guard<std::mutex> lk(sh.mu);
+        const unsigned long long n = sh.done_samples.load();
+        if (sh.flushes < 4 || ctx.peers || !n) return -1;
+        Film f = film, h = sh.half;
+        f.scale = 1.0 / (double)n;
+        h.scale = sh.half_samples ? 1.0 / (double)sh.half_samples : 0.0;
+        return half_image_rel_mse(f.image(), (double)n, h.image(), (double)sh.half_samples, film.width, film.height);
+    };
+    if (ctx.log) ctx.log->set_estimate(estimate);
+    double next_check = 0.1, reached = -1;
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (st.target_error > 0 && sh.clock.elapsed() >= next_check) {
+            // every tenth of the time so far (0.1 s to 1 s): the estimate falls as 1/t, so it stops within
+            // about 10% of the target
+            next_check = sh.clock.elapsed() + std::min(1.0, std::max(0.1, sh.clock.elapsed() / 10));
+            const double e = estimate();
+            if (e >= 0 && e <= st.target_error) {
+                reached = e;
+                sh.stop = true;
+            }
+        }
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
@@ -336,6 +376,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     rs.seconds = sh.clock.elapsed();
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
     rs.uniform_samples = (double)rs.samples;
+    rs.est_rel_mse = estimate();
     rs.rays = sh.rays.load();
     rs.build_seconds = sh.build_seconds;
     rs.build_cached = sh.build_cached;
@@ -354,6 +395,13 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         std::snprintf(buf, sizeof buf, "mnee: %llu connections through refractions tried, %llu found (%.1f%%)\n", tries, found,
                       tries ? 100.0 * (double)found / (double)tries : 0.0);
         rs.extra_text += buf;
+    }
+    if (reached >= 0) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "stopped at --target-error %g: estimated relMSE %.4g after %.2f s\n", st.target_error,
+                      reached, rs.seconds);
+        rs.extra_text += buf;
+        o << ",\n  \"target_error_reached\": true";
     }
     rs.extra_json = o.str();
     return rs;

@@ -48,6 +48,7 @@ struct RenderStats {
     // rests on: pt's samples, pssmlt's bootstrap and large-step proposals
     // (b), pmc's seeds. Its error behaves like a path tracer's at this count.
     double uniform_samples = 0;
+    double est_rel_mse = -1;          // pt, bdpt: relMSE estimated from two half-images (-1: none)
     bool interrupted = false;
     std::string error;                // set if a device failed mid-render
     std::string warning;              // a finished render a person should know about (no light reached the view)
