@@ -780,7 +780,7 @@ static int cmd_render(RenderSettings st) {
     cluster.finish(rs, img);
     if (cluster.rank() != 0) return 0;
     if (log)
-        std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance): %s  [logging took %.3f s]\n",
+        std::printf("error log (seconds,samples,relmse,rmse,mape,mean_luminance,est_relmse): %s  [logging took %.3f s]\n",
                     log->last_line().c_str(), log->seconds_spent());
     bool have_image = rs.samples > 0 || rs.uniform_samples > 0;
     if (have_image) {
