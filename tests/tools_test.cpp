@@ -204,7 +204,8 @@ TEST(Tools, CompareDiffCropAndSrgb) {
 
 // The progress line: the share done, the seconds, the rate and the time left
 // (seconds x (1 - f) / f), in minutes or hours when long; without a stop
-// condition only the seconds and the rate.
+// condition only the seconds and the rate; the reference-free relMSE estimate
+// last, when there is one (pt, bdpt).
 TEST(Progress, LineShowsRateAndEta) {
     EXPECT_EQ(progress_text(0.25, 10.0, 2.5e6, "samples"), " 25.0%  10.0 s  250k samples/s  ETA 30 s");
     EXPECT_EQ(progress_text(0.02, 60.0, 1.2e9, "mutations"), "  2.0%  60.0 s  20.0M mutations/s  ETA 49 min");
@@ -212,6 +213,7 @@ TEST(Progress, LineShowsRateAndEta) {
     EXPECT_EQ(progress_text(-1, 3.0, 3.69e6, "samples"), "3.0 s  1.23M samples/s");
     EXPECT_EQ(progress_text(0.0, 0.0, 0, "samples"), "  0.0%  0.0 s");
     EXPECT_EQ(progress_text(1.0, 5.0, 10, "samples"), "100.0%  5.0 s  2 samples/s");
+    EXPECT_EQ(progress_text(0.5, 2.0, 2e6, "samples", 0.00123), " 50.0%  2.0 s  1.00M samples/s  ETA 2 s  est. relMSE 0.0012");
 }
 
 // The reference-free estimate on synthetic halves: 64x64 pixels of value

@@ -96,7 +96,7 @@ static const char* kUsage =
     "  --env-intensity S     scale the environment [1]\n"
     "  --features generic    build the program with every feature instead of the scene's\n"
     "  --stats FILE          write statistics as JSON\n"
-    "  --quiet               no progress bar (its line: done, seconds, samples or mutations per second, ETA)\n"
+    "  --quiet               no progress bar (its line: done, seconds, samples or mutations/s, ETA, pt/bdpt's estimated relMSE)\n"
     "  --threads N           CPU devices: use N of their compute units (an OpenCL sub-device) [all]\n"
     "  --reference IMG       log the error against IMG (relMSE, RMSE, MAPE, mean luminance) during the render\n"
     "  --log-every S         seconds between error-log rows [1]\n"

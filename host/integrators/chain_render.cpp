@@ -106,7 +106,7 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
             const auto& st = ctx.settings;
             double f = sh.budget ? (double)sh.spent.load() / sh.budget
                                  : (st.time_limit > 0 ? sh.elapsed() / st.time_limit : -1.0);
-            ctx.progress(f, sh.elapsed(), (double)sh.mutations, "mutations");
+            ctx.progress(f, sh.elapsed(), (double)sh.mutations, "mutations", -1.0);
         }
     }
     for (auto& t : threads) t.join();

@@ -61,7 +61,7 @@ static std::string short_count(double x) {
     return b;
 }
 
-std::string progress_text(double f, double secs, double count, const char* unit) {
+std::string progress_text(double f, double secs, double count, const char* unit, double est) {
     char b[160];
     std::string out;
     if (f >= 0) {
@@ -78,10 +78,14 @@ std::string progress_text(double f, double secs, double count, const char* unit)
         else std::snprintf(b, sizeof b, "  ETA %.1f h", left / 3600);
         out += b;
     }
+    if (est >= 0) {
+        std::snprintf(b, sizeof b, "  est. relMSE %.2g", est);
+        out += b;
+    }
     return out;
 }
 
-void print_progress(double f, double secs, double count, const char* unit) {
+void print_progress(double f, double secs, double count, const char* unit, double est) {
     const int width = 30;
     // Into a file or a pipe: one plain line every 5 seconds instead of redraws.
     static const bool tty = isatty(fileno(stderr)) != 0;
@@ -89,13 +93,13 @@ void print_progress(double f, double secs, double count, const char* unit) {
         static double next = 5.0;
         if (secs < next) return;
         next = secs + 5.0;
-        std::fprintf(stderr, "progress: %s\n", progress_text(f, secs, count, unit).c_str());
+        std::fprintf(stderr, "progress: %s\n", progress_text(f, secs, count, unit, est).c_str());
         std::fflush(stderr);
         return;
     }
     std::string bar = f < 0 ? std::string("...") : std::string((size_t)(std::min(1.0, f) * width), '#');
     // padded so that a shorter line overwrites all of the last one
-    std::fprintf(stderr, "\r[%-*s] %-48s", width, bar.c_str(), progress_text(f, secs, count, unit).c_str());
+    std::fprintf(stderr, "\r[%-*s] %-64s", width, bar.c_str(), progress_text(f, secs, count, unit, est).c_str());
     std::fflush(stderr);
 }
 
@@ -345,7 +349,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         return half_image_rel_mse(f.image(), (double)n, h.image(), (double)sh.half_samples, film.width, film.height);
     };
     if (ctx.log) ctx.log->set_estimate(estimate);
-    double next_check = 0.1, reached = -1;
+    double next_check = 0.1, reached = -1, shown = -1, next_shown = 1.0;
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
         if (st.target_error > 0 && sh.clock.elapsed() >= next_check) {
@@ -361,7 +365,11 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
-            ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples");
+            if (sh.clock.elapsed() >= next_shown) {  // the estimate once a second (it reads the whole image)
+                next_shown = sh.clock.elapsed() + 1.0;
+                shown = estimate();
+            }
+            ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples", shown);
         }
         if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
         if (ctx.saver && sh.done_samples.load() > 0) ctx.saver->tick(sh.clock.elapsed(), snapshot);

@@ -74,13 +74,14 @@ private:
 std::atomic<bool>& interrupt_flag();
 void install_interrupt_handler();
 
-// Progress: fraction done in [0,1] (negative: unknown), elapsed seconds, and
-// the work done so far (`count` of `unit`: "samples" or "mutations").
-using ProgressFn = std::function<void(double fraction, double seconds, double count, const char* unit)>;
-void print_progress(double fraction, double seconds, double count, const char* unit);
-// The text print_progress shows after its bar: "45.0%  12.3 s  1.23M samples/s  ETA 15 s"
-// (no percentage or ETA when the fraction is unknown, no rate before any work).
-std::string progress_text(double fraction, double seconds, double count, const char* unit);
+// Progress: fraction done in [0,1] (negative: unknown), elapsed seconds, the
+// work done so far (`count` of `unit`: "samples" or "mutations") and the
+// relMSE estimated without a reference (negative: none; pt, bdpt).
+using ProgressFn = std::function<void(double fraction, double seconds, double count, const char* unit, double est)>;
+void print_progress(double fraction, double seconds, double count, const char* unit, double est);
+// The text print_progress shows after its bar: "45.0%  12.3 s  1.23M samples/s  ETA 15 s  est. relMSE 0.0012"
+// (no percentage or ETA when the fraction is unknown, no rate before any work, no estimate without one).
+std::string progress_text(double fraction, double seconds, double count, const char* unit, double est = -1);
 
 class ErrorLog;
 
