@@ -594,8 +594,13 @@ static Prepared prepare(const RenderSettings& st) {
         for (const auto& w : p.scene.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
     p.bvh = build_bvh(p.scene);
     auto infos = list_devices();
-    for (int i : parse_device_list(st.devices, (int)infos.size())) {
-        p.owned.push_back(std::make_unique<Device>(infos[i], st.threads));
+    const std::vector<int> chosen = parse_device_list(st.devices, (int)infos.size());
+    // --threads limits the CPU devices among those chosen; GPUs beside them run as they are
+    bool any_cpu = false;
+    for (int i : chosen) any_cpu |= (infos[i].type & CL_DEVICE_TYPE_CPU) != 0;
+    for (int i : chosen) {
+        const bool cpu = (infos[i].type & CL_DEVICE_TYPE_CPU) != 0;
+        p.owned.push_back(std::make_unique<Device>(infos[i], cpu || !any_cpu ? st.threads : 0));
         p.devs.push_back(p.owned.back().get());
     }
     if (!speak) return p;
