@@ -597,6 +597,25 @@ TEST(Cli, OutputsRecordTheRunAndFromStatsReproducesIt) {
     ASSERT_TRUE(in);
     EXPECT_EQ(in->spec().get_string_attribute("mlt:seed"), "7") << "a PNG text chunk";
     in->close();
+    // Options given again win over the recorded ones, a new stop condition replaces the recorded ones, and
+    // recorded display options do not refuse a linear output: a PNG render at --tonemap aces, --spp 4, rerun
+    // to an EXR at --spp 2.
+    const std::string js3 = fresh_output("prov_c.json"), exr3 = fresh_output("prov_d.exr"), js4 = fresh_output("prov_d.json");
+    r = run_mlt("prov_c", "render " + cornell() + args + " --tonemap aces -o " + quote(png) + " --stats " + quote(js3));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    r = run_mlt("prov_d", "render --from-stats " + quote(js3) + " --spp 2 -o " + quote(exr3) + " --stats " + quote(js4));
+    ASSERT_EQ(r.rc, 0) << r.err;
+    nlohmann::json j4 = nlohmann::json::parse(read_all(js4), nullptr, false);
+    const std::string cmd4 = j4["run"]["command"];
+    EXPECT_NE(cmd4.find("--spp 2"), std::string::npos) << cmd4;
+    EXPECT_EQ(cmd4.find("--spp 4"), std::string::npos) << cmd4;
+    EXPECT_EQ(cmd4.find("--tonemap"), std::string::npos) << cmd4;
+    EXPECT_EQ(j4["run"]["samples"], std::to_string(16 * 12 * 2));
+    // A reference checked against --height alone: the width follows the camera (Cornell: square).
+    r = run_mlt("prov_height", "render " + cornell() + " --height 256 --spp 1 --quiet -o " + quote(exr3) + " --reference " +
+                                   quote(std::string(MLT_SOURCE_DIR) + "/docs/results/refs/cornell.exr"));
+    EXPECT_EQ(r.rc, 0) << r.err;
+
     Result bad = run_mlt("prov_bad", "render --from-stats " + quote(a));
     expect_one_line_error(bad, {"prov_a.exr", "not a JSON file"});
     EXPECT_EQ(bad.rc, 2);

@@ -427,13 +427,18 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
     // The reference's size, from its header, against the render's (512 wide by default).
     if (!st.reference.empty()) {
         auto in = OIIO::ImageInput::open(st.reference);
-        if (!in) usage_error(st.reference + ": cannot read the reference");
+        if (!in) usage_error(st.reference + ": cannot read the reference (" + OIIO::geterror() + ")");
         const int rw = in->spec().width, rh = in->spec().height;
         in->close();
+        // the width is 512 unless given, or the height times the camera's aspect when only --height is
+        // (then the scene's camera decides: ErrorLog checks it after loading)
         const int w = st.width > 0 ? st.width : 512;
-        if (rw != w || (st.height > 0 && rh != st.height))
+        const bool width_known = st.width > 0 || st.height == 0;
+        if ((width_known && rw != w) || (st.height > 0 && rh != st.height))
             usage_error(st.reference + ": reference is " + std::to_string(rw) + "x" + std::to_string(rh) + " but the render is " +
-                        std::to_string(w) + (st.height > 0 ? "x" + std::to_string(st.height) : " wide") +
+                        (width_known ? std::to_string(w) : std::string("")) +
+                        (st.height > 0 ? (width_known ? "x" : "") + std::to_string(st.height) + (width_known ? "" : " high")
+                                       : " wide") +
                         " (--width W --height H to match it)");
     }
 }
@@ -451,13 +456,40 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             } catch (const InputError& e) {
                 usage_error(e.what());
             }
+            // Left out of the recorded ones: the outputs, every option this command line sets again (later
+            // wins, and a check of the recorded value must not refuse the new one), the other stop conditions
+            // when this one sets one, and the display options when this output is linear.
             static const std::vector<std::string> outputs = {"-o", "--output", "--stats", "--log", "--save-every", "--variance"};
-            for (size_t k = 0; k < recorded.size(); ++k) {
-                if (std::find(outputs.begin(), outputs.end(), recorded[k]) != outputs.end()) ++k;
-                else args.push_back(recorded[k]);
+            static const std::vector<std::string> stops = {"--spp", "--time", "--target-error"};
+            static const std::vector<std::string> flags = {"--quiet", "--no-depth-sort"};  // options without a value
+            auto in = [](const std::vector<std::string>& v, const std::string& x) {
+                return std::find(v.begin(), v.end(), x) != v.end();
+            };
+            std::vector<std::string> here;
+            std::string out_here;
+            for (int k = first; k < argc; ++k) {
+                if (k == i || k == i + 1) continue;
+                here.push_back(argv[k]);
+                if ((here.back() == "-o" || here.back() == "--output") && k + 1 < argc) out_here = argv[k + 1];
             }
-            for (int k = first; k < argc; ++k)
-                if (k != i && k != i + 1) args.push_back(argv[k]);
+            bool stop_here = false;
+            for (const auto& h : here) stop_here |= in(stops, h);
+            std::string ext = out_here.substr(std::min(out_here.size(), out_here.find_last_of('.')));
+            for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
+            const bool linear_here = ext == ".exr" || ext == ".hdr" || ext == ".pfm";
+            for (size_t k = 0; k < recorded.size(); ++k) {
+                const std::string& a = recorded[k];
+                const bool option = a.size() > 1 && a[0] == '-' && k > 0;
+                const bool takes_value = option && !in(flags, a);
+                const bool drop = option && (in(outputs, a) || in(here, a) || (stop_here && in(stops, a)) ||
+                                             (linear_here && (a == "--tonemap" || a == "--exposure")));
+                if (drop) {
+                    if (takes_value) ++k;
+                } else {
+                    args.push_back(a);
+                }
+            }
+            args.insert(args.end(), here.begin(), here.end());
             std::vector<char*> av = {argv[0]};
             for (std::string& a : args) av.push_back(a.data());
             RenderSettings st = parse_render((int)av.size(), av.data(), 1);
@@ -567,8 +599,17 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
     char* abs = ::realpath(st.scene.c_str(), nullptr);
     st.args = {abs ? std::string(abs) : st.scene};
     std::free(abs);
-    for (int i = first; i < argc; ++i)
-        if (i != scene_at) st.args.push_back(argv[i]);
+    for (int i = first; i < argc; ++i) {
+        if (i == scene_at) continue;
+        std::string a = argv[i];
+        const bool file_value = i > first && (std::string(argv[i - 1]) == "--reference" || std::string(argv[i - 1]) == "--env");
+        if (file_value) {  // input files by absolute path, so that --from-stats finds them from anywhere
+            char* p = ::realpath(argv[i], nullptr);
+            if (p) a = p;
+            std::free(p);
+        }
+        st.args.push_back(a);
+    }
     check_command_line(st, given);
     return st;
 }
@@ -751,6 +792,8 @@ static int cmd_render(RenderSettings st) {
     // --spp) and rank 0 writes the merged image (host/dist/cluster.h).
     Cluster& cluster = Cluster::instance();
     const RenderSettings asked = st;  // the outputs record the command line's settings, not this rank's share
+    if (cluster.active() && st.target_error > 0)
+        usage_error("--target-error needs one process: under MPI each rank holds part of the image (no estimate)");
     cluster.split(st);
     Prepared p = prepare(st);
     const Scene& scene = p.scene;

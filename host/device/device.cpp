@@ -123,10 +123,16 @@ Device::Device(const DeviceInfo& info, int threads) : info_(info) {
         }
     }
     cl_context_properties props[] = {CL_CONTEXT_PLATFORM, (cl_context_properties)info.platform, 0};
-    ctx_ = clCreateContext(props, 1, &info_.id, nullptr, nullptr, &err);
-    CL_CHECK(err);
-    queue_ = clCreateCommandQueue(ctx_, info_.id, CL_QUEUE_PROFILING_ENABLE, &err);
-    CL_CHECK(err);
+    try {
+        ctx_ = clCreateContext(props, 1, &info_.id, nullptr, nullptr, &err);
+        CL_CHECK(err);
+        queue_ = clCreateCommandQueue(ctx_, info_.id, CL_QUEUE_PROFILING_ENABLE, &err);
+        CL_CHECK(err);
+    } catch (...) {  // the destructor does not run for a constructor that throws
+        if (ctx_) clReleaseContext(ctx_);
+        if (sub_device_) clReleaseDevice(sub_device_);
+        throw;
+    }
 }
 
 Device::~Device() {

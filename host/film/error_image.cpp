@@ -59,7 +59,7 @@ void write_error_image(const std::string& path, int w, int h, const std::vector<
         for (int y = h + gap; y < h + gap + std::max(2, bar / 2); ++y) put(std::clamp(x, 0, w - 1), y, white);
     }
     auto out = OIIO::ImageOutput::create(path);
-    if (!out) throw InputError(path + ": OpenImageIO cannot write this format");
+    if (!out) throw InputError(path + ": OpenImageIO cannot write this format (" + OIIO::geterror() + ")");
     OIIO::ImageSpec spec(w, H, 3, OIIO::TypeDesc::UINT8);
     spec.attribute("oiio:ColorSpace", "sRGB");
     char desc[256];

@@ -132,7 +132,7 @@ std::vector<float> read_image(const std::string& path, int* width, int* height, 
     std::vector<float> rgb((size_t)spec.width * spec.height * 3);
     for (size_t i = 0; i < (size_t)spec.width * spec.height; ++i)
         for (int c = 0; c < 3; ++c) {
-            float v = all[i * nc + std::min(c, nc - 1)];
+            float v = all[i * nc + (nc <= 2 ? 0 : c)];  // grey (+ alpha): the grey in every channel
             rgb[3 * i + c] = srgb ? srgb_decode(v) : v;
         }
     return rgb;

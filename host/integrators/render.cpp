@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdlib>
 #include <cstdio>
@@ -339,14 +340,26 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     };
     // The reference-free estimate (half_image_rel_mse): the flushes alternate between two halves;
     // four flushes at least (two per half) before it is believed. One process only (MPI ranks hold parts).
+    // The sums are copied under the lock and the estimate computed outside it (the devices take the lock
+    // after every pass); its cost sets how often it is taken (at most 5% of the monitor's time).
+    double estimate_cost = 0;
     auto estimate = [&]() -> double {
-        std::lock_guard<std::mutex> lk(sh.mu);
-        const unsigned long long n = sh.done_samples.load();
-        if (sh.flushes < 4 || ctx.peers || !n) return -1;
-        Film f = film, h = sh.half;
+        const auto t0 = Clock::now();
+        Film f, h;
+        unsigned long long n = 0, nh = 0;
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            n = sh.done_samples.load();
+            if (sh.flushes < 4 || ctx.peers || !n) return -1;
+            f = film;
+            h = sh.half;
+            nh = sh.half_samples;
+        }
         f.scale = 1.0 / (double)n;
-        h.scale = sh.half_samples ? 1.0 / (double)sh.half_samples : 0.0;
-        return half_image_rel_mse(f.image(), (double)n, h.image(), (double)sh.half_samples, film.width, film.height);
+        h.scale = nh ? 1.0 / (double)nh : 0.0;
+        const double e = half_image_rel_mse(f.image(), (double)n, h.image(), (double)nh, f.width, f.height);
+        estimate_cost = since(t0);
+        return std::isfinite(e) ? e : -1;  // a non-finite pixel: no estimate
     };
     if (ctx.log) ctx.log->set_estimate(estimate);
     double next_check = 0.1, reached = -1, shown = -1, next_shown = 1.0;
@@ -355,7 +368,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         if (st.target_error > 0 && sh.clock.elapsed() >= next_check) {
             // every tenth of the time so far (0.1 s to 1 s): the estimate falls as 1/t, so it stops within
             // about 10% of the target
-            next_check = sh.clock.elapsed() + std::min(1.0, std::max(0.1, sh.clock.elapsed() / 10));
+            next_check = sh.clock.elapsed() + std::max(20 * estimate_cost, std::min(1.0, std::max(0.1, sh.clock.elapsed() / 10)));
             const double e = estimate();
             if (e >= 0 && e <= st.target_error) {
                 reached = e;
@@ -366,7 +379,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
             if (sh.clock.elapsed() >= next_shown) {  // the estimate once a second (it reads the whole image)
-                next_shown = sh.clock.elapsed() + 1.0;
+                next_shown = sh.clock.elapsed() + std::max(1.0, 20 * estimate_cost);
                 shown = estimate();
             }
             ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples", shown);
@@ -385,6 +398,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
     rs.uniform_samples = (double)rs.samples;
     rs.est_rel_mse = estimate();
+    if (ctx.log) ctx.log->set_estimate(nullptr);  // it refers to this function's state
     rs.rays = sh.rays.load();
     rs.build_seconds = sh.build_seconds;
     rs.build_cached = sh.build_cached;

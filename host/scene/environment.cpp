@@ -124,8 +124,14 @@ void light_scene(Scene& s, const EnvSpec& e) {
         return;
     }
     if (!s.lights.empty()) return;
-    s.lights.push_back(studio_sun(s.camera));
-    add_environment(s, studio_sky());  // (recomputes the pick probabilities of both)
+    // --env-intensity and --env-rotate (without --env or --env-color) apply to the studio light too
+    Light sun = studio_sun(s.camera);
+    sun.radiance = make_float4(sun.radiance.x * e.intensity, sun.radiance.y * e.intensity, sun.radiance.z * e.intensity, 0);
+    s.lights.push_back(sun);
+    EnvSpec sky = studio_sky();
+    sky.intensity = e.intensity;
+    sky.rotate_deg = e.rotate_deg;
+    add_environment(s, sky);  // (recomputes the pick probabilities of both)
     s.warnings.push_back(s.source + ": the scene has no lights; lit by the default studio light: a sun over the "
                          "camera's left shoulder and a dim grey sky over a darker ground (--env-color 1,1,1 for a "
                          "uniform white sky, --env FILE for a map)");
