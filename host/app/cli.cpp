@@ -483,11 +483,8 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
                 const bool takes_value = option && !in(flags, a);
                 const bool drop = option && (in(outputs, a) || in(here, a) || (stop_here && in(stops, a)) ||
                                              (linear_here && (a == "--tonemap" || a == "--exposure")));
-                if (drop) {
-                    if (takes_value) ++k;
-                } else {
-                    args.push_back(a);
-                }
+                if (!drop) args.push_back(a);
+                if (takes_value && ++k < recorded.size() && !drop) args.push_back(recorded[k]);  // its value, whatever it reads
             }
             args.insert(args.end(), here.begin(), here.end());
             std::vector<char*> av = {argv[0]};
