@@ -197,8 +197,12 @@ void add_sphere(MiniGltf& g, int material) {
     }
 }
 
-const char* kLambert = R"({"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.5,0.5,1],"metallicFactor":0,"roughnessFactor":1},
-    "extensions":{"KHR_materials_specular":{"specularFactor":0}}})";
+// A Lambertian of albedo `grey` (no specular layer).
+std::string lambert(const char* grey) {
+    return std::string(R"({"pbrMetallicRoughness":{"baseColorFactor":[)") + grey + "," + grey + "," + grey +
+           R"(,1],"metallicFactor":0,"roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}}})";
+}
+const std::string kLambert = lambert("0.5");
 const char* kMirror = R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":1,"roughnessFactor":0}})";
 const char* kGlass = R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":0,"roughnessFactor":0},
     "extensions":{"KHR_materials_transmission":{"transmissionFactor":1},"KHR_materials_ior":{"ior":1.5},
@@ -206,7 +210,7 @@ const char* kGlass = R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"me
 
 // A unit sphere filling the whole view (camera 1.5 away, 0.5 rad field of
 // view: the sphere spans 42 degrees from the axis, the view's corners 20).
-std::string sphere_scene(const std::string& name, const char* material) {
+std::string sphere_scene(const std::string& name, const std::string& material) {
     MiniGltf g;
     add_sphere(g, g.add_material_json(material));
     g.set_camera({0, 0, 1.5f}, 0.5f);
@@ -307,8 +311,7 @@ TEST(EnvCli, NoLightsMeansTheStudioLightAndBadMapsAreErrors) {
 // ../shared/gltf-samples that has no lights, when that folder is there.
 TEST(EnvCli, DefaultLightShowsTheObjectAgainstTheBackground) {
     MiniGltf g;
-    int m = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[1,1,1,1],"metallicFactor":0,)"
-                                R"("roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}}})");
+    int m = g.add_material_json(lambert("1"));
     g.add_quad({-0.5f, -0.5f, 0}, {0.5f, -0.5f, 0}, {0.5f, 0.5f, 0}, {-0.5f, 0.5f, 0}, {0, 0, 1}, m);
     g.set_camera({0, 0, 3}, 0.8f);
     std::vector<std::string> scenes = {mlt_test::tmp_path("env_white_square.gltf")};
@@ -351,8 +354,7 @@ TEST(EnvCli, DefaultLightShowsTheObjectAgainstTheBackground) {
 // are all (1, 0.5, 0.25), under the white sky, is 0.8 x that colour.
 TEST(EnvAnalyticColor, VertexColorMultipliesBaseColor) {
     MiniGltf g;
-    int m = g.add_material_json(R"({"pbrMetallicRoughness":{"baseColorFactor":[0.8,0.8,0.8,1],"metallicFactor":0,)"
-                                R"("roughnessFactor":1},"extensions":{"KHR_materials_specular":{"specularFactor":0}}})");
+    int m = g.add_material_json(lambert("0.8"));
     g.add_quad({-2, -2, 0}, {2, -2, 0}, {2, 2, 0}, {-2, 2, 0}, {0, 0, 1}, m);
     g.set_camera({0, 0, 1.5f}, 0.8f);
     g.set_vertex_colors({1.0f, 0.5f, 0.25f});

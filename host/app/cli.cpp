@@ -272,9 +272,7 @@ static int cmd_compare(int argc, char** argv) {
     }
     if (files.size() != 2) usage_error("compare needs IMAGE and REFERENCE");
     if (!diff_path.empty()) {
-        std::string ext = diff_path.substr(std::min(diff_path.size(), diff_path.find_last_of('.')));
-        for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
-        if (ext != ".png" && ext != ".jpg" && ext != ".jpeg" && ext != ".tif" && ext != ".tiff" && ext != ".bmp")
+        if (!is_8bit_image(diff_path))
             usage_error("--diff " + diff_path + ": the error picture is an 8-bit image (.png, .jpg, .tif, .bmp)");
         try {
             check_output_folder(diff_path);
@@ -417,9 +415,7 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
     }
     if (!st.log_csv.empty() && st.reference.empty()) usage_error("--log needs --reference (the error is against it)");
     // The display transform shapes 8-bit outputs only: on a linear file it would be dropped unsaid.
-    std::string ext = st.output.substr(st.output.find_last_of('.') == std::string::npos ? st.output.size() : st.output.find_last_of('.'));
-    for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
-    const bool linear = ext == ".exr" || ext == ".hdr" || ext == ".pfm";
+    const bool linear = is_linear_image(st.output);
     for (const char* o : {"--tonemap", "--exposure"})
         if (linear && std::find(given.begin(), given.end(), o) != given.end())
             usage_error(std::string(o) + " applies to 8-bit outputs (.png, .jpg); " + st.output +
@@ -441,6 +437,14 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
                                        : " wide") +
                         " (--width W --height H to match it)");
     }
+}
+
+// `path` made absolute (symbolic links resolved), or as it is where it does not exist.
+static std::string absolute_path(const std::string& path) {
+    char* p = ::realpath(path.c_str(), nullptr);
+    std::string out = p ? std::string(p) : path;
+    std::free(p);
+    return out;
 }
 
 static RenderSettings parse_render(int argc, char** argv, int first) {
@@ -474,9 +478,7 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
             }
             bool stop_here = false;
             for (const auto& h : here) stop_here |= in(stops, h);
-            std::string ext = out_here.substr(std::min(out_here.size(), out_here.find_last_of('.')));
-            for (char& ch : ext) ch = (char)std::tolower((unsigned char)ch);
-            const bool linear_here = ext == ".exr" || ext == ".hdr" || ext == ".pfm";
+            const bool linear_here = is_linear_image(out_here);
             for (size_t k = 0; k < recorded.size(); ++k) {
                 const std::string& a = recorded[k];
                 const bool option = a.size() > 1 && a[0] == '-' && k > 0;
@@ -593,19 +595,12 @@ static RenderSettings parse_render(int argc, char** argv, int first) {
         if (!std::ifstream(st.scene)) st.scene = "scenes/cornell.gltf";
     }
     // The arguments as run, for the outputs' record: the scene by its absolute path, first.
-    char* abs = ::realpath(st.scene.c_str(), nullptr);
-    st.args = {abs ? std::string(abs) : st.scene};
-    std::free(abs);
+    st.args = {absolute_path(st.scene)};
     for (int i = first; i < argc; ++i) {
         if (i == scene_at) continue;
-        std::string a = argv[i];
+        // input files by absolute path, so that --from-stats finds them from anywhere
         const bool file_value = i > first && (std::string(argv[i - 1]) == "--reference" || std::string(argv[i - 1]) == "--env");
-        if (file_value) {  // input files by absolute path, so that --from-stats finds them from anywhere
-            char* p = ::realpath(argv[i], nullptr);
-            if (p) a = p;
-            std::free(p);
-        }
-        st.args.push_back(a);
+        st.args.push_back(file_value ? absolute_path(argv[i]) : std::string(argv[i]));
     }
     check_command_line(st, given);
     return st;

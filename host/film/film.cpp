@@ -60,6 +60,9 @@ static bool is_ldr_ext(const std::string& e) {
     return e == "png" || e == "jpg" || e == "jpeg" || e == "tif" || e == "tiff" || e == "bmp";
 }
 
+bool is_linear_image(const std::string& path) { return is_hdr_ext(lower_ext(path)); }
+bool is_8bit_image(const std::string& path) { return is_ldr_ext(lower_ext(path)); }
+
 void check_image_format(const std::string& path) {
     std::string ext = lower_ext(path);
     if (!is_hdr_ext(ext) && !is_ldr_ext(ext))

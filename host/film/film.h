@@ -43,6 +43,10 @@ double filter_coverage_1d(const FilterSpec& f, int x, int n);
 using Metadata = std::vector<std::pair<std::string, std::string>>;
 void write_image(const std::string& path, int width, int height, const std::vector<float>& rgb,
                  const DisplayTransform& dt = DisplayTransform(), const Metadata& meta = {});
+// By the extension (case aside): .exr, .hdr, .pfm hold linear radiance; .png,
+// .jpg, .jpeg, .tif, .tiff, .bmp 8-bit display values.
+bool is_linear_image(const std::string& path);
+bool is_8bit_image(const std::string& path);
 // Throws InputError unless `path` names a format write_image supports.
 void check_image_format(const std::string& path);
 // Throws InputError unless the folder `path` would be written in exists and is writable.
