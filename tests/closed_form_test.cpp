@@ -308,7 +308,6 @@ TEST_P(ClosedForm, BlockByBlock) {
     // "pt+mnee": pt with manifold next-event estimation (mnee.h): E D S S L by a connection
     const bool mnee = in == "pt+mnee";
     if (mnee) in = "pt";
-    if (c.light == SUN && in == "mlt") GTEST_SKIP() << "mlt refuses distant lights (issue 25)";
     mlt_test::ensure_tmp_dir();
     // other processes write the same scene at once: each its own file, renamed over the shared name
     std::string path = mlt_test::tmp_path(std::string("closed_form_") + c.name + ".gltf"), tmp = unique_tmp(path);

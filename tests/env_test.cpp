@@ -272,7 +272,7 @@ TEST_P(EnvAnalytic, MapWithABrightPatch) {
     mlt_test::check_furnace(quad_scene(), expected, integ == "pt" ? 64 : 256, 8, integ, 0, st);
 }
 
-INSTANTIATE_TEST_SUITE_P(Integrators, EnvAnalytic, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt"));
+INSTANTIATE_TEST_SUITE_P(Integrators, EnvAnalytic, ::testing::Values("pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"));
 
 // The CLI: a file with no lights renders (exit 0) under the default studio
 // light with one warning saying so, and under --env-color 1,1,1 as the

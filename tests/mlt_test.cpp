@@ -51,6 +51,32 @@ private:
     Buffer slots_, out_;
 };
 
+// The scenes of the bookkeeping tests below at 64x64: cornell, caustic and
+// door of scenes/, and light ends at infinity (issue 25): "caustic+sky", the
+// caustic under a sky map beside its area light (rays leave through the open
+// front; the map's directions sampled by importance: 0.2 with a patch of 40
+// behind the camera), and "sun_glossy", "sun_mirror": a distant light over a
+// floor and a glossy or a mirror wall (a delta end the camera side never hits).
+mlt_test::LoadedScene load_named(const std::string& name) {
+    if (name == "caustic+sky") {
+        EnvSpec sky;
+        sky.map_w = 32;
+        sky.map_h = 16;
+        sky.map.assign(3 * sky.map_w * sky.map_h, 0.2f);
+        for (int y = 5; y < 7; ++y)
+            for (int x = 0; x < 3; ++x)
+                for (int c = 0; c < 3; ++c) sky.map[3 * (y * sky.map_w + x) + c] = 40.0f;
+        return mlt_test::load(mlt_test::scene_path("caustic.gltf"), 64, 64, sky);
+    }
+    if (name == "sun_glossy" || name == "sun_mirror") {
+        mlt_test::ensure_tmp_dir();
+        std::string path = mlt_test::tmp_path("mlt_" + name + ".gltf");
+        std::ofstream(path) << punctual_light_scene(name == "sun_mirror", 2).json();
+        return mlt_test::load(path, 64, 64);
+    }
+    return mlt_test::load(mlt_test::scene_path(name + ".gltf"), 64, 64);
+}
+
 // For proposals x -> y of the bidirectional mutation, the ratio
 // T(y->x) f(y) / (T(x->y) f(x)) and the same ratio computed for the move
 // y -> x (y's new vertices deleted, x's put back: P_d and P_a of the other
@@ -58,17 +84,20 @@ private:
 // within 1e-3 (float sums over up to MV_NA_MAX + 1 splits), and a move
 // that was proposed can always be undone (the reverse ratio is never 0).
 // Cornell (diffuse), caustic (glass: delta vertices, light tracing) and
-// door, with the lens share 0.5 (the share enters both ratios) and 0.
+// door, with the lens share 0.5 (the share enters both ratios) and 0; and
+// the three scenes of load_named with light ends at infinity.
 TEST(Mlt, BidirectionalRatiosAreReciprocal) {
-    for (const char* name : {"cornell", "caustic", "door"}) {
-        auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
+    for (const char* name : {"cornell", "caustic", "door", "caustic+sky", "sun_glossy", "sun_mirror"}) {
+        auto ls = load_named(name);
         CandidateKernel k(ls, "mlt_reciprocity", 2, 4);
         for (float lens_p : {0.5f, 0.0f}) {
             size_t pairs = 0, off = 0, irreversible = 0, longer = 0, shorter = 0;
             double worst = 0;
-            // The door is dark: 47 of 2 x 4096 seeds carry light; 24 passes there.
-            const bool door = std::string(name) == "door";
-            for (unsigned seed = 1; seed <= (door ? 24u : 2u); ++seed) {
+            // The door is dark: 47 of 2 x 4096 seeds carry light; 24 passes there. Under the sun
+            // and a mirror most proposals are the same length (a delta end and a delta wall leave few
+            // splits): 8 passes, judged as the door.
+            const bool door = std::string(name) == "door" || std::string(name) == "sun_mirror";
+            for (unsigned seed = 1; seed <= (std::string(name) == "door" ? 24u : door ? 8u : 2u); ++seed) {
                 std::vector<float> r = k.run(seed, {lens_p});
                 for (size_t p = 0; p < CandidateKernel::kNpix; ++p) {
                     const float* o = &r[4 * p];
@@ -241,10 +270,11 @@ TEST(Mlt, MultiChainRatioIsTheRatioOfF) {
 // (exactly: the same arithmetic), whose colour (mv_colour, over its largest
 // channel) is the recorded one's within 1e-4. A chain that cannot replay
 // deposits the recorded energy there in that colour (mlt.cl); this checks
-// that it is the rare case. Cornell, caustic, door at 64 x 64, 2 seeds each.
+// that it is the rare case. Cornell, caustic, door and load_named's scenes
+// with light ends at infinity, at 64 x 64, 2 seeds each.
 TEST(Mlt, SeedsReplayAsRecorded) {
-    for (const char* name : {"cornell", "caustic", "door"}) {
-        auto ls = mlt_test::load(mlt_test::scene_path(std::string(name) + ".gltf"), 64, 64);
+    for (const char* name : {"cornell", "caustic", "door", "caustic+sky", "sun_glossy", "sun_mirror"}) {
+        auto ls = load_named(name);
         CandidateKernel k(ls, "mlt_replay_check", 1, 4);
         size_t seeds = 0, lost = 0, moved = 0, recoloured = 0;
         double worst = 0;
@@ -374,9 +404,61 @@ TEST(Mlt, PointAndSpotLights) {
         }
 }
 
-// mlt refuses what its path space does not hold (a sky, paths over 65
-// vertices) with one line naming it.
-TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {
+// Light ends at infinity on real files (issue 25 item 1): sample models with
+// no lights under the CLI's studio light (a sun and a sky map: a delta end
+// and one sampled by the map's importance) and LightsDirectional's own
+// distant lights, 32x32, max depth 8. mlt's image mean (2048 mutations per
+// pixel) within 3% of pt's (1024 spp), and each quadrant's within 6%: pt's
+// noise there is below 0.5%, mlt's chains spread more (LightsDirectional,
+// seeds 1-4 at 2048-4096 per pixel: quadrants -1.7% to +3.2%, the sign by
+// seed; 4.3% in one quadrant here).
+TEST(Mlt, SampleModelsUnderTheSkyAndTheSun) {
+    const std::string samples = std::string(MLT_SOURCE_DIR) + "/../shared/gltf-samples/";
+    int tried = 0;
+    for (const char* name : {"BoxTextured.gltf", "SimpleMeshes.gltf", "lights_reconstructed_bin/LightsDirectional.gltf"}) {
+        if (!std::ifstream(samples + name)) continue;
+        ++tried;
+        LoadOptions lo;
+        lo.width = lo.height = 32;
+        mlt_test::LoadedScene ls{load_gltf(samples + name, lo), {}};
+        light_scene(ls.scene, EnvSpec());
+        ls.bvh = build_bvh(ls.scene);
+        bool infinite = false;
+        for (const Light& l : ls.scene.lights) infinite |= l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL;
+        ASSERT_TRUE(infinite) << name;
+        RenderSettings st;
+        st.max_depth = 8;
+        st.spp = 1024;
+        st.integrator = "pt";
+        auto ref = mlt_test::render_image(ls, st);
+        st.integrator = "mlt";
+        st.spp = 2048;
+        auto img = mlt_test::render_image(ls, st);
+        ASSERT_TRUE(mlt_test::all_finite(img)) << name;
+        // the mean luminance of each quadrant, then of the whole image
+        auto quads = [](const std::vector<float>& v) {
+            std::vector<double> q(5, 0.0);
+            for (int y = 0; y < 32; ++y)
+                for (int x = 0; x < 32; ++x) {
+                    const float* c = &v[3 * (y * 32 + x)];
+                    double l = 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+                    q[(y / 16) * 2 + x / 16] += l / 256;
+                    q[4] += l / 1024;
+                }
+            return q;
+        };
+        std::vector<double> a = quads(img), r = quads(ref);
+        std::printf("%s: mlt/pt mean %.4f, quadrants %.4f %.4f %.4f %.4f\n", name, a[4] / r[4], a[0] / r[0],
+                    a[1] / r[1], a[2] / r[2], a[3] / r[3]);
+        EXPECT_NEAR(a[4] / r[4], 1.0, 0.03) << name;
+        for (int k = 0; k < 4; ++k) EXPECT_NEAR(a[k] / r[k], 1.0, 0.06) << name << " quadrant " << k;
+    }
+    if (tried == 0) GTEST_SKIP() << "no sample models at " << samples;
+}
+
+// mlt refuses what its path space does not hold (paths over 65 vertices)
+// with one line naming it.
+TEST(Mlt, RefusesDeepPaths) {
     // mlt, and pmc running mlt's chains (the message names the option).
     auto refuses = [](const mlt_test::LoadedScene& ls, int depth, const char* says, bool pmc = false) {
         RenderSettings st;
@@ -392,11 +474,7 @@ TEST(Mlt, RefusesEnvironmentLightsAndDeepPaths) {
         }
     };
     refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--max-depth 64 at most");
-    EnvSpec sky;
-    sky.has_color = true;
-    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16, sky), 8, "environment or distant light");
-    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16, sky), 8, "--pmc-paths mlt: the scene", true);
-    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--max-depth 64 at most", true);
+    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--pmc-paths mlt holds paths", true);
 }
 
 }  // namespace

@@ -81,10 +81,6 @@ EnergyChains erpt_chains_config() {
 
 EnergyChains mlt_chains_config(const RenderContext& ctx) {
     const std::string who = ctx.settings.is_pmc() ? "--pmc-paths mlt" : "--integrator mlt";
-    for (const Light& l : ctx.scene.lights)
-        if (l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL)
-            throw InputError(who + ": the scene has an environment or distant light, which mlt's path space "
-                             "does not hold yet (use pt, bdpt, mmlt or erpt)");
     // kernels/integrators/mlt_path.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
     if (ctx.settings.max_depth > 64)
         throw InputError(who + " holds paths of at most 65 vertices: --max-depth 64 at most (got " +

@@ -47,7 +47,7 @@ struct EnergyChains {
     const char* kinds[kMaxEnergyKinds];  // the mutation kinds of the stats (their first words name them in the JSON; null: none)
 };
 EnergyChains erpt_chains_config();
-// Throws InputError for what mlt's path space does not hold (sky and distant lights, --max-depth > 64).
+// Throws InputError for what mlt's path space does not hold (--max-depth > 64).
 EnergyChains mlt_chains_config(const RenderContext& ctx);
 
 // What one generation on one device gave.

@@ -73,22 +73,25 @@ static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K
     y->fl_l = l >= 1 ? xv[l - 1].pad0 : 0;
     y->fl_r = m <= K ? xv[m - 1].pad0 : 0;
     int light_new = m == K + 1, Ky = y->K;
-    /* camera side: y_{l+1} .. y_{l+j} */
+    /* camera side: y_{l+1} .. y_{l+j} (a ray that leaves the scene ends on the sky only as the new light end) */
     for (int t = 0; t < j; ++t) {
-        int i = l + t;  /* the sampling vertex */
+        int i = l + t, end = light_new && j == na && t == j - 1;  /* the sampling vertex; y_{i+1} is the end */
         if (i == 0) {
             float4 q = mv_rand(r);
             *u = (float2)(box.x + q.x * box.z, box.y + q.y * box.w);
             float3 o, d = camera_ray(s->info->camera, u->x, u->y, &o);
             Hit h;
             ++*rays;
-            if (!scene_intersect(s, o, d, INFINITY, &h)) return 0;
-            z[0] = mv_hit(s, &h, o, d);
+            if (!scene_intersect(s, o, d, INFINITY, &h)) {
+                if (!(end && mv_escape(s, d, &z[0]))) return 0;
+            } else {
+                z[0] = mv_hit(s, &h, o, d);
+            }
             continue;
         }
         BdVertex v = pv_get(y, i);
         float3 wo = normalize(pv_pos(s, y, i - 1) - v.p);
-        if (!mv_scatter(s, &v, wo, r, &z[t], rays)) return 0;
+        if (!mv_scatter(s, &v, wo, r, &z[t], end, rays)) return 0;
         pv_set_flags(y, z, i, v.flags);
     }
     /* light side: y_{l+na} down to y_{l+j+1} */
@@ -103,8 +106,8 @@ static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K
         if (i == Ky) {
             if (!mv_light_step(s, &v, r, &out, rays)) return 0;
         } else {
-            float3 wo = normalize(pv_pos(s, y, i + 1) - v.p);
-            if (!mv_scatter(s, &v, wo, r, &out, rays)) return 0;
+            BdVertex after = pv_get(y, i + 1);
+            if (!mv_scatter(s, &v, mv_dir(&v, &after), r, &out, 0, rays)) return 0;
             pv_set_flags(y, z, i, v.flags);
         }
         z[i - l - 2] = out;
@@ -113,7 +116,7 @@ static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K
         /* the camera side ends on an emitter */
         BdVertex e = z[na - 1];
         if (!bd_nonzero(e.le)) return 0;
-        z[na - 1].flags = PV_LIGHT;
+        z[na - 1].flags |= PV_LIGHT;  /* PV_INFINITE kept from the escape */
         return 1;
     }
     /* the connection y_c -- y_d; both scatter smoothly there (c = 0: the camera sees y1) */
@@ -127,7 +130,7 @@ static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K
     BdVertex a = pv_get(y, c), b = pv_get(y, d);
     if (c < Ky) pv_set_flags(y, z, c, a.flags & ~(PV_DELTA | PV_TRANSMIT));
     if (d < Ky) pv_set_flags(y, z, d, b.flags & ~(PV_DELTA | PV_TRANSMIT));
-    return bd_visible(s, a.p, a.ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays);
+    return mv_visible(s, &a, &b, rays);
 }
 
 /* The Metropolis-Hastings ratio T(to -> from) f(to) / (T(from -> to) f(from))

@@ -123,7 +123,7 @@ static inline int mvm_move(const Scene* s, const __global LightVertex* xv, const
     int light_id = cx[m2 + 1].id;
     *tx = mvm_det(cx, m2);
     if (!(*tx > 0.0f)) return 0;
-    if (!mv_camera_retrace(s, xv, m1, v, z, rays)) return 0;
+    if (!mv_camera_retrace(s, xv, m1, 0, v, z, rays)) return 0;
     z[m1].flags = 0;
     /* from D' toward X's first specular vertex, walked onto L */
     if (!mvm_chain(s, z[m1].p, z[m1].ng, cx[1].p, X, m1, m2, cy, rays)) return 0;

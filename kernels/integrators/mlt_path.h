@@ -15,6 +15,9 @@
 #define PV_TRANSMIT 2             /* ... its transmission lobe */
 #define PV_PUNCTUAL 4             /* a point or spot light's position */
 #define PV_LIGHT 8                /* the light end yK */
+#define PV_INFINITE 16            /* ... at infinity (the sky, a map, a distant light): ng = ns = w, the unit
+                                     direction from the scene toward it; p a point far along w (nothing measures
+                                     from it) */
 
 /* Storage: a chain's slot is MV_SLOT(K) LightVertex: [0] the header (p.x, p.y
  * the film point, flags the length K), then y1 .. yK, each bd_pack'ed with
@@ -66,9 +69,17 @@ static inline float3 pv_pos(const Scene* s, const PathView* v, int i) {
     return i == 0 ? s->info->camera.position.xyz : pv_get(v, i).p;
 }
 
-/* |n.w| where a segment meets vertex v (1 at a point light). */
-static inline float mv_cos(const BdVertex* v, float3 w) { return (v->flags & PV_PUNCTUAL) ? 1.0f : fabs(dot(v->ng, w)); }
+/* |n.w| where a segment meets vertex v (1 at a point light and at infinity). */
+static inline float mv_cos(const BdVertex* v, float3 w) {
+    return (v->flags & (PV_PUNCTUAL | PV_INFINITE)) ? 1.0f : fabs(dot(v->ng, w));
+}
+/* The unit direction from vertex a toward vertex b (b at infinity: its direction). */
+static inline float3 mv_dir(const BdVertex* a, const BdVertex* b) {
+    return (b->flags & PV_INFINITE) ? b->ng : normalize(b->p - a->p);
+}
+/* e(a, b); toward an end at infinity the path's measure there is solid angle: |ng_a.w| alone. */
 static inline float mv_edge(const BdVertex* a, const BdVertex* b) {
+    if (b->flags & PV_INFINITE) return fabs(dot(a->ng, b->ng));
     float3 d = b->p - a->p;
     float d2 = dot(d, d);
     if (!(d2 > 0.0f)) return 0.0f;
@@ -78,6 +89,7 @@ static inline float mv_edge(const BdVertex* a, const BdVertex* b) {
 
 /* Emission of the light end v toward w. */
 static inline float3 mv_le(const Scene* s, const BdVertex* v, float3 w) {
+    if (v->flags & PV_INFINITE) return v->le;  /* the radiance along its direction, or a distant light's irradiance */
     if (v->flags & PV_PUNCTUAL) {
         float3 L = v->le;
 #ifdef HAS_PUNCTUAL_LIGHTS
@@ -88,8 +100,13 @@ static inline float3 mv_le(const Scene* s, const BdVertex* v, float3 w) {
     }
     return dot(v->ng, w) > 0.0f ? v->le : (float3)(0.0f);
 }
-/* Density (solid angle) of the light end v emitting toward w, as mv_light_step samples it. */
+/* Density (solid angle) of the light end v emitting toward w, as mv_light_step samples it; at infinity
+ * the density of the ray's origin on the disk of the scene's bounding radius facing it (projected area). */
 static inline float mv_emit_dir_pdf(const Scene* s, const BdVertex* v, float3 w) {
+    if (v->flags & PV_INFINITE) {
+        float r = s->info->scene_center.w;
+        return 1.0f / (MLT_PI * r * r);
+    }
     if (v->flags & PV_PUNCTUAL) {
 #ifdef HAS_PUNCTUAL_LIGHTS
         const __global Light* l = s->lights + v->emitter;
@@ -100,11 +117,22 @@ static inline float mv_emit_dir_pdf(const Scene* s, const BdVertex* v, float3 w)
     }
     return fmax(0.0f, dot(v->ng, w)) * MLT_INV_PI;
 }
-/* Area density of a new light point v (pick included; punctual: the pick). */
+/* Area density of a new light point v (pick included; punctual and distant: the pick; the sky and maps:
+ * the pick times the solid-angle density of its direction, bd_env_emit_pdf). */
 static inline float mv_light_point_pdf(const Scene* s, const BdVertex* v) {
     if (v->emitter < 0) return 0.0f;
     const __global Light* l = s->lights + v->emitter;
-    return (v->flags & PV_PUNCTUAL) ? l->pmf : l->pmf / l->area;
+    if (v->flags & PV_PUNCTUAL) return l->pmf;
+#ifdef HAS_ENV_LIGHT
+    if (v->flags & PV_INFINITE) return l->pmf * bd_env_emit_pdf(l, s->env, v->ng);
+#endif
+    return l->pmf / l->area;
+}
+
+/* Shadow ray between path vertices a (a surface) and b (a surface, a punctual light or at infinity). */
+static inline int mv_visible(const Scene* s, const BdVertex* a, const BdVertex* b, uint* rays) {
+    if (b->flags & PV_INFINITE) return bd_visible_inf(s, a->p, a->ng, b->ng, rays);
+    return bd_visible(s, a->p, a->ng, b->p, (b->flags & PV_PUNCTUAL) ? (float3)(0.0f) : b->ng, rays);
 }
 
 /* Probability of the delta lobe (flags) leaving direction wo (world) at v. */
@@ -176,7 +204,7 @@ static inline float3 mv_span(const Scene* s, const PathView* pv, int i0, int i1,
     BdVertex v = pv_get(pv, i0);
     for (int i = i0; i < i1; ++i) {
         BdVertex n = pv_get(pv, i + 1);
-        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p), wl = normalize(n.p - v.p);
+        float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p), wl = mv_dir(&v, &n);
         float3 fs, fc, fl, phi;
         mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
         c = mv_renorm(c * ((v.flags & PV_DELTA) ? phi : phi * mv_edge(&v, &n)), log_scale);
@@ -201,7 +229,7 @@ static inline float mv_camera_jacobian(const Scene* s, const BdVertex* v, float2
     Camera c = s->info->camera;
     float cos_cam;
     float fx, fy;
-    if (c.orthographic || (v->flags & PV_PUNCTUAL) || !camera_project(c, v->p, &fx, &fy, &cos_cam)) return 0.0f;
+    if (c.orthographic || (v->flags & (PV_PUNCTUAL | PV_INFINITE)) || !camera_project(c, v->p, &fx, &fy, &cos_cam)) return 0.0f;
     *u = (float2)(fx, fy);
     float3 d = c.position.xyz - v->p;
     float d2 = dot(d, d);
@@ -242,7 +270,7 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
         float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
         if (i < K) {
             BdVertex n = pv_get(pv, i + 1);
-            float3 wl = normalize(n.p - v.p), phi;
+            float3 wl = mv_dir(&v, &n), phi;
             mv_factors(&v, wc, wl, &FS[k], &FC[k], &FL[k], &phi);
             EDGE[k] = mv_edge(&v, &n);
         } else {
@@ -312,11 +340,46 @@ static inline BdVertex mv_hit(const Scene* s, const Hit* h, float3 o, float3 d) 
     return v;
 }
 
+/* A light end vertex with no position, BSDF or emission yet: light li. */
+static inline BdVertex mv_light_blank(int li) {
+    BdVertex v;
+    v.emitter = li;
+    v.material = -1;
+    v.flags = PV_LIGHT;
+    v.dvcm = v.dvc = 0.0f;
+    v.spec = 0;
+    v.beta = v.wo = v.le = (float3)(0.0f);
+    BsdfParams none = {(float3)(0.0f), (float3)(0.0f), 0.0f, 1.0f, 0.0f, 1.5f, 0.0f, 0, 0};
+    v.bp = none;
+    return v;
+}
+/* The end at infinity along unit direction w of light li with emission le. */
+static inline BdVertex mv_infinite_end(const Scene* s, int li, float3 w, float3 le, int delta) {
+    BdVertex v = mv_light_blank(li);
+    v.flags |= PV_INFINITE | (delta ? PV_PUNCTUAL : 0);
+    v.ng = v.ns = w;
+    v.p = s->info->scene_center.xyz + w * (2.0f * s->info->scene_center.w);
+    v.le = le;
+    return v;
+}
+/* A ray along d that left the scene, as the path's light end: the sky or map along d (0 if none or black). */
+static inline int mv_escape(const Scene* s, float3 d, BdVertex* out) {
+#ifdef HAS_ENV_LIGHT
+    const __global Light* l = scene_env(s);
+    if (!l) return 0;
+    *out = mv_infinite_end(s, s->info->num_lights - 1, d, env_radiance(l, s->env, d), 0);
+    return bd_nonzero(out->le);
+#else
+    return 0;
+#endif
+}
+
 /* From vertex v (a surface, wo toward the side it was reached from), sample
  * a direction by its BSDF (adjoint = 0 or 1 only changes nothing: BSDF
  * sampling is the same both ways) and trace it; sets v's flags to the lobe
- * taken and *out to the vertex hit. */
-static inline int mv_scatter(const Scene* s, BdVertex* v, float3 wo, MvRng* r, BdVertex* out, uint* rays) {
+ * taken and *out to the vertex hit (end = 1: the new vertex is the path's
+ * light end, and a ray that leaves the scene ends on the sky). */
+static inline int mv_scatter(const Scene* s, BdVertex* v, float3 wo, MvRng* r, BdVertex* out, int end, uint* rays) {
     float4 q = mv_rand(r);
     float3 t, b;
     make_frame(v->ns, &t, &b);
@@ -331,7 +394,7 @@ static inline int mv_scatter(const Scene* s, BdVertex* v, float3 wo, MvRng* r, B
     float3 o = offset_ray_origin(v->p, dot(wi, v->ng) > 0.0f ? v->ng : -v->ng, s->info->scene_center.w);
     Hit h;
     ++*rays;
-    if (!scene_intersect(s, o, wi, INFINITY, &h)) return 0;
+    if (!scene_intersect(s, o, wi, INFINITY, &h)) return end && mv_escape(s, wi, out);
     *out = mv_hit(s, &h, o, wi);
     return 1;
 }
@@ -339,8 +402,12 @@ static inline int mv_scatter(const Scene* s, BdVertex* v, float3 wo, MvRng* r, B
 /* From the light end v, sample an emission direction and trace it. */
 static inline int mv_light_step(const Scene* s, const BdVertex* v, MvRng* r, BdVertex* out, uint* rays) {
     float4 q = mv_rand(r);
-    float3 d;
-    if (v->flags & PV_PUNCTUAL) {
+    float3 d, o;
+    if (v->flags & PV_INFINITE) {
+        /* toward -w from a point of the disk that faces it (bd_light_start's way) */
+        d = -v->ng;
+        o = bd_disk_origin(s, d, q.x, q.y);
+    } else if (v->flags & PV_PUNCTUAL) {
 #ifdef HAS_PUNCTUAL_LIGHTS
         const __global Light* l = s->lights + v->emitter;
         if (l->type == LIGHT_SPOT) {
@@ -351,14 +418,15 @@ static inline int mv_light_step(const Scene* s, const BdVertex* v, MvRng* r, BdV
         } else
 #endif
             d = bd_uniform_sphere(q.x, q.y);
+        o = v->p;
     } else {
         float3 t, bt;
         make_frame(v->ng, &t, &bt);
         float3 c = sample_cosine_hemisphere(q.x, q.y);
         if (!(c.z > 0.0f)) return 0;
         d = from_local(c, t, bt, v->ng);
+        o = offset_ray_origin(v->p, v->ng, s->info->scene_center.w);
     }
-    float3 o = (v->flags & PV_PUNCTUAL) ? v->p : offset_ray_origin(v->p, v->ng, s->info->scene_center.w);
     Hit h;
     ++*rays;
     if (!scene_intersect(s, o, d, INFINITY, &h)) return 0;
@@ -372,15 +440,7 @@ static inline int mv_light_point(const Scene* s, MvRng* r, BdVertex* out) {
     float4 q = mv_rand(r);
     int li = pick_light(s, q.x);
     const __global Light* l = s->lights + li;
-    BdVertex v;
-    v.emitter = li;
-    v.flags = PV_LIGHT;
-    v.dvcm = v.dvc = 0.0f;
-    v.spec = 0;
-    v.beta = (float3)(0.0f);
-    v.wo = (float3)(0.0f);
-    BsdfParams none = {(float3)(0.0f), (float3)(0.0f), 0.0f, 1.0f, 0.0f, 1.5f, 0.0f, 0, 0};
-    v.bp = none;
+    BdVertex v = mv_light_blank(li);
     if (l->type == LIGHT_AREA) {
         float2 b = sample_triangle(q.y, q.z);
         v.p = l->p0.xyz * (1.0f - b.x - b.y) + l->p1.xyz * b.x + l->p2.xyz * b.y;
@@ -398,8 +458,23 @@ static inline int mv_light_point(const Scene* s, MvRng* r, BdVertex* out) {
         *out = v;
         return 1;
     }
+    if (l->type == LIGHT_DIRECTIONAL) {
+        /* p0: the direction the light travels */
+        *out = mv_infinite_end(s, li, -l->p0.xyz, l->radiance.xyz, 1);
+        return bd_nonzero(out->le);
+    }
 #endif
-    return 0;  /* distant lights and the sky: not in mlt's path space (the host refuses such scenes) */
+#ifdef HAS_ENV_LIGHT
+    if (l->type == LIGHT_ENV) {
+        /* a direction by the map's importance (uniform for a uniform sky): mv_light_point_pdf */
+        float3 d = bd_uniform_sphere(q.y, q.z);
+        float pd = l->env_width == 0 ? 0.25f * MLT_INV_PI : env_sample(l, s->env, (float3)(0.0f, 1.0f, 0.0f), q.y, q.z, &d);
+        if (!(pd > 0.0f)) return 0;
+        *out = mv_infinite_end(s, li, d, env_radiance(l, s->env, d), 0);
+        return bd_nonzero(out->le);
+    }
+#endif
+    return 0;
 }
 
 
@@ -421,7 +496,8 @@ static inline int mv_lens_m(const PathView* pv) {
 static inline int mv_caustic_m(const PathView* pv) {
     int K = pv->K, m = K - 2;
     if (m < 1 || m > PS_MAX_SPEC) return -1;
-    if ((pv_get(pv, K).flags & PV_PUNCTUAL) || (pv_get(pv, 1).flags & PV_DELTA)) return -1;
+    /* not from a light at infinity: turning its direction would move the whole beam, not one path */
+    if ((pv_get(pv, K).flags & (PV_PUNCTUAL | PV_INFINITE)) || (pv_get(pv, 1).flags & PV_DELTA)) return -1;
     for (int i = 2; i < K; ++i)
         if (!(pv_get(pv, i).flags & PV_DELTA)) return -1;
     return m;
@@ -438,7 +514,7 @@ static inline int mv_mchain_m(const PathView* pv) {
     while (m1 + 2 + m2 <= K && (pv_get(pv, m1 + 2 + m2).flags & PV_DELTA)) ++m2;
     int n = m1 + m2 + 2;  /* X's index */
     if (m2 < 1 || m2 > PS_MAX_SPEC || n > K) return -1;
-    if (n == K) return (pv_get(pv, K).flags & PV_PUNCTUAL) ? -1 : m1 + 16 * m2;
+    if (n == K) return (pv_get(pv, K).flags & (PV_PUNCTUAL | PV_INFINITE)) ? -1 : m1 + 16 * m2;
     if (n + 1 < K && (pv_get(pv, n + 1).flags & PV_DELTA)) return -1;
     return m1 + 16 * m2;
 }

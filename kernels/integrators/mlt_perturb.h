@@ -6,14 +6,15 @@
 
 /* The camera ray through film point v retraced through x's first m delta
  * lobes (x's flags) into z[0 .. m]; z[m] is where it lands (its flags left
- * to the caller). 0 if a ray misses or a lobe does not scatter. */
-static inline int mv_camera_retrace(const Scene* s, const __global LightVertex* xv, int m, float2 v, BdVertex* z,
-                                    uint* rays) {
+ * to the caller; end = 1: z[m] is the light end, the sky where the ray leaves
+ * the scene). 0 if a ray misses or a lobe does not scatter. */
+static inline int mv_camera_retrace(const Scene* s, const __global LightVertex* xv, int m, int end, float2 v,
+                                    BdVertex* z, uint* rays) {
     float3 o, d = camera_ray(s->info->camera, v.x, v.y, &o);
     for (int i = 0; i <= m; ++i) {
         Hit h;
         ++*rays;
-        if (!scene_intersect(s, o, d, INFINITY, &h)) return 0;
+        if (!scene_intersect(s, o, d, INFINITY, &h)) return i == m && end && mv_escape(s, d, &z[i]);
         z[i] = mv_hit(s, &h, o, d);
         if (i == m) break;
         int fl = xv[i].pad0;
@@ -34,13 +35,15 @@ static inline float mv_lens(const Scene* s, const __global LightVertex* xv, int 
     y->x = xv; y->z = z; y->w = 0; y->l = 0; y->na = m + 1; y->m = m + 2; y->K = K;
     y->fl_l = 0;
     y->fl_r = m + 2 <= K ? xv[m + 1].pad0 : 0;
-    if (!mv_camera_retrace(s, xv, m, v, z, rays)) return 0.0f;
+    if (!mv_camera_retrace(s, xv, m, m + 1 == K, v, z, rays)) return 0.0f;
     if (m + 1 == K) {
+        /* whatever emitter the camera now sees (an area light or the sky): the state is the film point alone */
         if (!bd_nonzero(z[m].le)) return 0.0f;
-        z[m].flags = PV_LIGHT;
+        z[m].flags |= PV_LIGHT;
     } else {
+        /* a kept end at infinity keeps its direction */
         BdVertex b = pv_get(y, m + 2);
-        if (!bd_visible(s, z[m].p, z[m].ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays)) return 0.0f;
+        if (!mv_visible(s, &z[m], &b, rays)) return 0.0f;
     }
     *col_y = mv_colour(s, y, Ly);
     float Fy = luminance(*col_y);
@@ -121,7 +124,7 @@ static inline float3 mv_mchain_prefix(const Scene* s, const PathView* pv, int m1
         float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
         if (i == pv->K) return c * mv_le(s, &v, wc);
         BdVertex nx = pv_get(pv, i + 1);
-        float3 wl = normalize(nx.p - v.p);
+        float3 wl = mv_dir(&v, &nx);
         float3 fs, fc, fl, phi;
         if (i == m1 + 1) {
             float pf, pr;
@@ -148,7 +151,8 @@ static inline float3 mv_mchain_value(const Scene* s, const PathView* pv, int m1,
     float3 wx = normalize(pv_pos(s, pv, n) - y.p);
     if (n + 1 == pv->K) return c * mv_le(s, &y, wx) * rest;
     float3 fs, fc, fl, phi;
-    mv_factors(&y, wx, normalize(pv_pos(s, pv, n + 2) - y.p), &fs, &fc, &fl, &phi);
+    BdVertex after = pv_get(pv, n + 2);
+    mv_factors(&y, wx, mv_dir(&y, &after), &fs, &fc, &fl, &phi);
     return c * phi * rest;
 }
 
@@ -212,8 +216,7 @@ static inline float mv_mchain(const Scene* s, const __global LightVertex* xv, in
     } else {
         z[n - 1].flags = 0;
         BdVertex b = pv_get(y, n + 1);
-        if (!bd_visible(s, z[n - 1].p, z[n - 1].ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays))
-            return 0.0f;
+        if (!mv_visible(s, &z[n - 1], &b, rays)) return 0.0f;
     }
     *col_y = mv_mchain_value(s, y, m1, m2, rest);
     float Fy = luminance(*col_y), a = Fy / Fx;

@@ -32,14 +32,14 @@ static inline int mv_assemble(const Scene* s, const BdVertex* z, int nz, const B
     }
     if (ns == 0) {
         if (!bd_nonzero(z[K - 1].le)) return 0;
-        a->fl_l = PV_LIGHT;
+        a->fl_l = PV_LIGHT | (z[K - 1].flags & PV_INFINITE);
         return 1;
     }
     /* the connection y_j -- y_{j+1}: both scatter smoothly there */
     a->fl_l = 0;
     if (j < K - 1) a->fl_r = 0;
     BdVertex c = pv_get(a, j), b = pv_get(a, j + 1);
-    return bd_visible(s, c.p, c.ng, b.p, (b.flags & PV_PUNCTUAL) ? (float3)(0.0f) : b.ng, rays);
+    return mv_visible(s, &c, &b, rays);
 }
 
 static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVertex* w, PathView* a, float2* u,
@@ -68,14 +68,17 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
         float3 o, d = camera_ray(c, u->x, u->y, &o);
         Hit h;
         ++*rays;
+        /* a ray that leaves the scene ends on the sky only as zK (the split j = K) */
         if (scene_intersect(s, o, d, INFINITY, &h)) {
             z[0] = mv_hit(s, &h, o, d);
             nz = 1;
             while (nz < K) {
                 float3 wo = normalize((nz >= 2 ? z[nz - 2].p : c.position.xyz) - z[nz - 1].p);
-                if (!mv_scatter(s, &z[nz - 1], wo, r, &z[nz], rays)) break;
+                if (!mv_scatter(s, &z[nz - 1], wo, r, &z[nz], nz == K - 1, rays)) break;
                 ++nz;
             }
+        } else if (K == 1 && mv_escape(s, d, &z[0])) {
+            nz = 1;
         }
     }
     /* the light walk (K vertices serve the split j = 0) */
@@ -84,7 +87,7 @@ static inline float mv_seed(const Scene* s, int pix, MvRng* r, BdVertex* z, BdVe
         while (nw < K) {
             int ok;
             if (nw == 1) ok = mv_light_step(s, &w[0], r, &w[1], rays);
-            else ok = mv_scatter(s, &w[nw - 1], normalize(w[nw - 2].p - w[nw - 1].p), r, &w[nw], rays);
+            else ok = mv_scatter(s, &w[nw - 1], mv_dir(&w[nw - 1], &w[nw - 2]), r, &w[nw], 0, rays);
             if (!ok) break;
             ++nw;
         }
