@@ -44,6 +44,8 @@ DOOR_EYE = [-1.9, 1.6, 4.8]
 DOOR_TARGET = [0.6, 0.7, 0.0]
 DOOR_YFOV = 1.0
 DOOR_THICKNESS = 0.04
+DOOR_SUN_DIRECTION = [0.35, -1.0, 0.6]  # door_sun: the way the sunlight travels (down, toward the door)
+DOOR_SUN_LUX = 450.0                      # its irradiance on a plane facing it
 WALL_HALF = 0.005    # half spacing of the two dividing-wall faces
 
 
@@ -297,6 +299,16 @@ class Gltf:
             fields['rotation'] = list(rotation)
         return self.add_node('camera', **fields)
 
+    def add_sun(self, direction, lux):
+        """A directional light (KHR_lights_punctual) travelling along `direction`
+        (its node's -Z, turned there by a look-at rotation)."""
+        self.extensions.add('KHR_lights_punctual')
+        lights = self.doc.setdefault('extensions', {}).setdefault('KHR_lights_punctual', {'lights': []})['lights']
+        lights.append({'name': 'sun', 'type': 'directional', 'color': [1.0, 1.0, 1.0], 'intensity': lux})
+        rotation = look_at_quaternion([0.0, 0.0, 0.0], normalize(direction))
+        return self.add_node('sun', rotation=rotation,
+                             extensions={'KHR_lights_punctual': {'light': len(lights) - 1}})
+
     def to_json(self):
         doc = dict(self.doc)
         if self.extensions:
@@ -392,11 +404,12 @@ def wall_with_door(z, facing, hole_x, hole_top, x_span=(-2.0, 2.0), top=2.5):
     return g
 
 
-def closed_room(gltf, prefix, z_range, materials, skip_face):
+def closed_room(gltf, prefix, z_range, materials, skip_face, open_faces=()):
     """Room x in [-2,2], y in [0,2.5] over z_range, with inward normals.
 
     skip_face ('near' = the z_range[1] face, 'far' = z_range[0]) is left
-    out; the dividing wall takes its place.
+    out; the dividing wall takes its place. open_faces are left out too
+    (open to the sky).
     """
     xs, ys = (-2.0, 2.0), (0.0, 2.5)
     faces = [('floor', 1, ys[0], +1, xs, z_range),
@@ -406,7 +419,7 @@ def closed_room(gltf, prefix, z_range, materials, skip_face):
              ('far', 2, z_range[0], +1, xs, ys),
              ('near', 2, z_range[1], -1, xs, ys)]
     for name, axis, value, facing, u, v in faces:
-        if name == skip_face:
+        if name == skip_face or name in open_faces:
             continue
         label = {'far': 'back_wall', 'near': 'front_wall'}.get(name, name)
         gltf.add_object(prefix + label, rect_geometry(axis, value, facing, u, v),
@@ -437,20 +450,25 @@ def look_at_quaternion(eye, target, up=(0.0, 1.0, 0.0)):
     return q
 
 
-def door():
+def door(sun=False):
     """Veach's hard case (1997, fig. 11.3): the camera is in a room lit only
     through a door ajar. The lamp hangs in the next room; the view room gets
     a thin streak of direct light through the gap and everything else it
-    shows is lit indirectly, after one or more bounces on either side."""
-    gltf = Gltf('door')
+    shows is lit indirectly, after one or more bounces on either side.
+
+    sun=True (door_sun): the next room has no ceiling and no lamp; a distant
+    light (KHR_lights_punctual, the sun) shines into it from above, so the
+    view room's light comes through the gap from a light end at infinity.
+    Give a sky on the command line (--env-color) to add one."""
+    gltf = Gltf('door_sun' if sun else 'door')
     white = gltf.add_material('white', [0.75, 0.75, 0.75, 1.0])
     floor = gltf.add_material('wood_floor', [0.55, 0.42, 0.30, 1.0])
-    light = gltf.add_emitter('light', strength=DOOR_LIGHT)
     hole_x, hole_top = DOOR_HOLE_X, DOOR_HEIGHT
 
     closed_room(gltf, 'view_', (0.0, 5.0), dict(default=white, floor=floor), 'far')
     gltf.add_object('view_divider', wall_with_door(+WALL_HALF, +1, hole_x, hole_top), white)
-    closed_room(gltf, 'lit_', (-4.0, 0.0), dict(default=white, floor=floor), 'near')
+    closed_room(gltf, 'lit_', (-4.0, 0.0), dict(default=white, floor=floor), 'near',
+                open_faces=('ceiling',) if sun else ())
     gltf.add_object('lit_divider', wall_with_door(-WALL_HALF, -1, hole_x, hole_top), white)
 
     # Thin faces lining the opening between the two divider faces.
@@ -471,8 +489,12 @@ def door():
              angle=-angle, pivot=(hole_x[1], 0.0, 0.0))
     gltf.add_object('door_slab', slab, white)
 
-    # The lamp: a downward-facing panel over the far half of the lit room.
-    ceiling_light(gltf, DOOR_LIGHT_SIZE, 2.49, DOOR_LIGHT_XZ, light)
+    if sun:
+        gltf.add_sun(DOOR_SUN_DIRECTION, DOOR_SUN_LUX)
+    else:
+        # The lamp: a downward-facing panel over the far half of the lit room.
+        light = gltf.add_emitter('light', strength=DOOR_LIGHT)
+        ceiling_light(gltf, DOOR_LIGHT_SIZE, 2.49, DOOR_LIGHT_XZ, light)
     eye, target = DOOR_EYE, DOOR_TARGET
     gltf.add_camera(eye, DOOR_YFOV, rotation=look_at_quaternion(eye, target))
     return gltf
@@ -625,8 +647,9 @@ def city():
     return gltf
 
 
-SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'furnace': furnace, 'pool': pool, 'city': city}
-DEFAULT_SCENES = ['caustic', 'cornell', 'door', 'furnace', 'pool']  # city is large: written on request
+SCENES = {'cornell': cornell, 'caustic': caustic, 'door': door, 'door_sun': lambda: door(sun=True),
+          'furnace': furnace, 'pool': pool, 'city': city}
+DEFAULT_SCENES = ['caustic', 'cornell', 'door', 'door_sun', 'furnace', 'pool']  # city is large: written on request
 
 
 def main():
