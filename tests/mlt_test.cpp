@@ -11,6 +11,7 @@
 
 #include "common.h"
 #include "gltf_writer.h"
+#include "energy_chains.h"
 #include "gpu_scene.h"
 
 using namespace mlt;
@@ -26,7 +27,9 @@ public:
         : dev_(mlt_test::device()), floats_(floats),
           gs_(dev_, ls.scene, ls.bvh, make_scene_info(ls.scene, ls.bvh, 16, 3, make_filter("box"))) {
         k_ = dev_.program("tests/mlt_test.cl", program_defines(ls.scene, false)).kernel(kernel);
-        slots_ = dev_.alloc(kNpix * slots * (16 + 2) * sizeof(LightVertex), nullptr, "mlt test paths");
+        // per candidate: its path slots, then a seed's scratch (mlt_test.cl test_slot)
+        const MltLayout m = mlt_layout(16);
+        slots_ = dev_.alloc(kNpix * (slots * m.slot + m.seed) * sizeof(LightVertex), nullptr, "mlt test paths");
         out_ = dev_.alloc(kNpix * floats * sizeof(float), nullptr, "mlt test outputs");
     }
     // One pass: `floats` numbers per candidate.
@@ -456,25 +459,34 @@ TEST(Mlt, SampleModelsUnderTheSkyAndTheSun) {
     if (tried == 0) GTEST_SKIP() << "no sample models at " << samples;
 }
 
-// mlt refuses what its path space does not hold (paths over 65 vertices)
-// with one line naming it.
-TEST(Mlt, RefusesDeepPaths) {
-    // mlt, and pmc running mlt's chains (the message names the option).
-    auto refuses = [](const mlt_test::LoadedScene& ls, int depth, const char* says, bool pmc = false) {
+// Paths longer than 65 vertices (issue 25 item 2: a path, a seed's walks
+// and mv_ratio's factors in global memory sized to the depth): a furnace of
+// albedo 0.98 and emission 0.02 (L = 1 without truncation) at max depth 128
+// reads its truncated value 1 - 0.98^129 = 0.926, where depth 64 would stop
+// at 0.731; 12x12, 1024 mutations per pixel, within 6% (the image mean's
+// spread over seeds, from the seeds' energies: 2.2% there, seeds 1-5 0.904 -
+// 0.955). pmc's mlt chains at 256 per pixel within 30% (its mean spreads by
+// 10% at 512: it runs, finite, and is not truncated wildly).
+TEST(Mlt, DeepPathsInAFurnace) {
+    const double rho = 0.98, le = 0.02;
+    auto ls = mlt_test::load(mlt_test::furnace_scene(rho, le), 12, 12);
+    for (bool pmc : {false, true}) {
         RenderSettings st;
         st.integrator = pmc ? "pmc" : "mlt";
         st.pmc_paths = pmc ? "mlt" : "none";
-        st.spp = 4;
-        st.max_depth = depth;
-        try {
-            mlt_test::render_image(ls, st);
-            ADD_FAILURE() << "accepted: " << says;
-        } catch (const InputError& e) {
-            EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
-        }
-    };
-    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--max-depth 64 at most");
-    refuses(mlt_test::load(mlt_test::scene_path("cornell.gltf"), 16, 16), 65, "--pmc-paths mlt holds paths", true);
+        st.spp = pmc ? 256 : 1024;
+        st.max_depth = 128;
+        RenderStats rs;
+        auto img = mlt_test::render_image(ls, st, &rs);
+        ASSERT_TRUE(mlt_test::all_finite(img));
+        double mean = 0;
+        for (float v : img) mean += v;
+        mean /= img.size();
+        const double expected = le * (1 - std::pow(rho, 129)) / (1 - rho), at64 = le * (1 - std::pow(rho, 65)) / (1 - rho);
+        std::printf("%s at max depth 128: mean %.4f, expected %.4f (depth 64: %.4f); %s\n", st.integrator.c_str(), mean,
+                    expected, at64, rs.extra_text.c_str());
+        EXPECT_NEAR(mean, expected, (pmc ? 0.3 : 0.06) * expected) << st.integrator;
+    }
 }
 
 }  // namespace

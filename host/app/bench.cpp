@@ -409,9 +409,7 @@ int run_bench(const BenchSettings& b) {
             MltBench mf;
             double mf_proposals_s = 0, mf_walks_s = 0;  // the manifold perturbation's rates (mlt --manifold all)
             size_t mlt_bytes = 0;
-            bool has_sky = false;
-            for (const Light& l : s.lights) has_sky |= l.type == LIGHT_ENV || l.type == LIGHT_DIRECTIONAL;
-            if (!has_sky && b.max_depth <= 64) {
+            {
                 MltBench mix = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.5, 1);
                 MltBench bid = mlt_bench(dev, s, bvh, b.seconds, b.max_depth, 0.0, 1);
                 mlt_mps = mix.mps;
@@ -433,8 +431,6 @@ int run_bench(const BenchSettings& b) {
                                 mf.mps, mf_proposals_s, mf.acceptance[4], mf_walks_s, mf.converged, mf.mean_steps);
                 else
                     std::printf("mlt --manifold all: no path the manifold perturbation serves (E S* D S+ L on an area light)\n");
-            } else {
-                std::printf("mlt: not run (the scene has a sky or distant light, or max depth > 64)\n");
             }
             js << (first_scene ? "" : ",") << "\n      {\"scene\": \"" << name << "\", \"triangles\": " << bvh.tris.size()
                << ", \"load_s\": " << load_s << ", \"bvh_build_s\": " << bvh.build_seconds << ", \"bvh_nodes\": "

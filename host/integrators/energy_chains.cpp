@@ -75,18 +75,24 @@ std::string SizeFamily::text(const char* what) const {
 EnergyChains erpt_chains_config() {
     // Defaults from the door (30 s, 256x256): seeds per chain 4 and 64 steps gave relMSE 0.042; 1 and 16 0.106,
     // 1 and 64 0.19; pmc's 256 and 256 left a few long-lived blobs (Cornell 0.0126 against 0.0040).
-    return {"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState),
+    return {"erpt", "integrators/erpt.cl", "erpt_seed", "erpt_chains", 64, 4, false, sizeof(PathState), 0,
             {"lens perturbation", "caustic perturbation", nullptr, nullptr}};
 }
 
+MltLayout mlt_layout(int max_depth) {
+    MltLayout m;
+    const size_t maxv = (size_t)max_depth + 1;
+    m.slot = maxv + 1;
+    m.ratio = (3 * (maxv + 2) + 7) / 8;  // three float4 arrays of maxv + 2, 8 float4 per LightVertex
+    m.chain = m.slot + maxv + m.ratio;
+    m.seed = 2 * maxv + m.ratio;
+    return m;
+}
+
 EnergyChains mlt_chains_config(const RenderContext& ctx) {
-    const std::string who = ctx.settings.is_pmc() ? "--pmc-paths mlt" : "--integrator mlt";
-    // kernels/integrators/mlt_path.h: MV_MAX_VERTS vertices at most (seeds build whole paths in private memory).
-    if (ctx.settings.max_depth > 64)
-        throw InputError(who + " holds paths of at most 65 vertices: --max-depth 64 at most (got " +
-                         std::to_string(ctx.settings.max_depth) + ")");
-    const size_t slot = (size_t)(ctx.settings.max_depth + 2) * sizeof(LightVertex);
-    return {"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, slot,
+    const MltLayout m = mlt_layout(ctx.settings.max_depth);
+    return {"mlt", "integrators/mlt.cl", "mlt_seed", "mlt_chains", 256, 16, true, m.chain * sizeof(LightVertex),
+            m.seed * sizeof(LightVertex),
             {"bidirectional mutation", "lens perturbation", "caustic perturbation", "multi-chain perturbation",
              "manifold perturbation"}};
 }
@@ -121,6 +127,13 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     energy_ = dev.alloc(npix_ * sizeof(float), nullptr, "seed energies");
     // mlt: each seed's film point and colour, deposited if its chain cannot replay it
     if (cfg.replay) seed_info_ = dev.alloc(npix_ * 2 * sizeof(cl_float4), nullptr, "mlt seed film points");
+    // mlt: seed candidates run in batches, so that their walks' scratch (sized to the depth) stays within
+    // 256 MiB and a quarter of the device's largest allocation
+    if (cfg.seed_bytes > 0) {
+        const size_t budget = std::min<size_t>((size_t)256 << 20, (size_t)(dev.info().max_alloc / 4));
+        seed_batch_ = std::max<size_t>(1, std::min(npix_, budget / cfg.seed_bytes));
+        seed_scratch_ = dev.alloc(seed_batch_ * cfg.seed_bytes, nullptr, "mlt seed walks");
+    }
     rays_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
     stats_ = dev.alloc(sizeof(EnergyGeneration::cs), nullptr, "chain counters");
     starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
@@ -148,9 +161,21 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
     set_arg(ks_, i++, energy_);
     if (cfg_.replay) set_arg(ks_, i++, seed_info_);
     set_arg(ks_, i++, rays_);
-    set_arg(ks_, i++, seed_seed_);
-    set_arg(ks_, i++, (cl_uint)g);
-    dev_.run(ks_, npix_);
+    if (cfg_.replay) {
+        set_arg(ks_, i++, seed_scratch_);
+        for (size_t first = 0; first < npix_; first += seed_batch_) {
+            const size_t n = std::min(seed_batch_, npix_ - first);
+            set_arg(ks_, i, (cl_uint)first);
+            set_arg(ks_, i + 1, (cl_uint)n);
+            set_arg(ks_, i + 2, seed_seed_);
+            set_arg(ks_, i + 3, (cl_uint)g);
+            dev_.run(ks_, n);
+        }
+    } else {
+        set_arg(ks_, i++, seed_seed_);
+        set_arg(ks_, i++, (cl_uint)g);
+        dev_.run(ks_, npix_);
+    }
     dev_.read(energy_, e_.data(), npix_ * sizeof(float));
     double total = 0;
     for (size_t p = 0; p < npix_; ++p) total += ed_in_[p] = std::isfinite(e_[p]) && e_[p] > 0 ? (double)e_[p] : 0.0;

@@ -43,12 +43,22 @@ struct EnergyChains {
     unsigned default_length;
     size_t default_spc;
     bool replay;             // mlt: seeds give energies only; chains replay them into slots of their own
-    size_t state_bytes;      // per pixel (erpt) or per chain (mlt)
+    size_t state_bytes;      // per pixel (erpt) or per chain (mlt: its path slot and scratch)
+    size_t seed_bytes;       // mlt: a seed candidate's scratch (its walks), 0 for erpt
     const char* kinds[kMaxEnergyKinds];  // the mutation kinds of the stats (their first words name them in the JSON; null: none)
 };
 EnergyChains erpt_chains_config();
-// Throws InputError for what mlt's path space does not hold (--max-depth > 64).
 EnergyChains mlt_chains_config(const RenderContext& ctx);
+
+// mlt's buffers per work item in LightVertex (128 bytes), as the kernels lay
+// them out (kernels/integrators/mlt_path.h mv_slot, mv_ratio_lv, mv_chain_lv,
+// mv_seed_lv): a path slot (header + max depth + 1 vertices), mv_ratio's
+// factors, a chain (slot, the seed's light walk, the factors) and a seed
+// candidate (two walks, the factors).
+struct MltLayout {
+    size_t slot, ratio, chain, seed;
+};
+MltLayout mlt_layout(int max_depth);
 
 // What one generation on one device gave.
 struct EnergyGeneration {
@@ -77,11 +87,11 @@ private:
     Device& dev_;
     const EnergyChains cfg_;
     const RenderSettings& st_;
-    size_t npix_, spc_, starts_cap_, seeds_cap_;
+    size_t npix_, spc_, starts_cap_, seeds_cap_, seed_batch_ = 0;
     unsigned L_;
     GpuScene gs_;
     cl_kernel ks_, kc_;
-    Buffer film_, energy_, rays_, stats_, starts_, seeds_, seed_info_;
+    Buffer film_, energy_, rays_, stats_, starts_, seeds_, seed_info_, seed_scratch_;
     cl_uint chain_seed_, seed_seed_;
     std::mt19937 rng_;
     std::vector<float> e_;

@@ -1,10 +1,13 @@
 /* mlt.cl: Metropolis light transport over whole paths (mlt.h).
  * mlt_seed: one bidirectional seed per pixel (candidate: every split of a
- *   camera and a light walk of one length, mv_seed); writes its energy and,
+ *   camera and a light walk of one length, mv_seed) for the pixels first ..
+ *   first + count - 1 (the host runs them in batches: each work item has
+ *   mv_seed_lv vertices of scratch); writes its energy and,
  *   in seed_info[2 pix], [2 pix + 1], its film point and the kept split's
- *   colour. reads: scene; writes: energy, seed_info, ray_count.
+ *   colour. reads: scene; writes: energy, seed_info, ray_count, scratch.
  * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
- *   id * mv_slot) and makes `steps` mutations (bidirectional, or with
+ *   id * mv_chain_lv: the path, then the seed's light walk and mv_ratio's
+ *   scratch) and makes `steps` mutations (bidirectional, or with
  *   probability `share` a perturbation for a path one can move: lens,
  *   caustic for E D S+ L, multi-chain for E S* D S+ ...; with `manifold` 1
  *   the manifold perturbation (mlt_manifold.h) for E S+ D S+ L instead of the
@@ -27,20 +30,23 @@
 #define MLT_SEED_STREAM 0x6d6c7473u
 #define MLT_CHAIN_STREAM 0x6d6c7463u
 
-__kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* seed_info, __global uint* ray_count, uint seed,
-                       uint gen) {
-    int pix = get_global_id(0);
+__kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* seed_info, __global uint* ray_count,
+                       __global LightVertex* scratch, uint first, uint count, uint seed, uint gen) {
+    if (get_global_id(0) >= count) return;  /* (the range is rounded up to the work-group size) */
+    int pix = first + get_global_id(0);
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (pix >= npix) return;
     MvRng r = {seed, gen, (uint)pix, 0u, 0u, MLT_SEED_STREAM};
-    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS];
+    /* this work item's walks and mv_ratio's factors (mlt_path.h mv_seed_lv) */
+    __global LightVertex* z = scratch + (size_t)get_global_id(0) * (size_t)mv_seed_lv(&s);
+    __global LightVertex* w = z + mv_maxv(&s);
     PathView a;
     float2 u;
     int K;
     uint rays = 0;
     float3 col = (float3)(0.0f);
-    energy[pix] = mv_seed(&s, pix, &r, z, w, &a, &u, &K, &col, &rays);
+    energy[pix] = mv_seed(&s, pix, &r, z, w, (__global float4*)(w + mv_maxv(&s)), &a, &u, &K, &col, &rays);
     seed_info[2 * pix] = (float4)(u, 0.0f, 0.0f);
     seed_info[2 * pix + 1] = (float4)(col, 0.0f);
     atomic_add(ray_count, rays);
@@ -53,17 +59,19 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
-    __global LightVertex* slot = slots + (size_t)id * (size_t)mv_slot(&s);
+    __global LightVertex* slot = slots + (size_t)id * (size_t)mv_chain_lv(&s);
     __global LightVertex* xv = slot + 1;
-    BdVertex z[MV_MAX_VERTS];
+    __global LightVertex* wseed = slot + mv_slot(&s);  /* the seed's light walk */
+    __global float4* rs = (__global float4*)(wseed + mv_maxv(&s));
+    BdVertex z[MV_MAX_VERTS];  /* a proposal's new vertices */
     PathView y;
     uint rays = 0;
-    /* The seed, replayed from its numbers (z and the mutations' scratch share the memory). */
-    MvRng rs = {seed, gen, starts[id], 0u, 0u, MLT_SEED_STREAM};
+    /* The seed, replayed from its numbers (its camera walk in the slot itself). */
+    MvRng rng_seed = {seed, gen, starts[id], 0u, 0u, MLT_SEED_STREAM};
     float2 ux;
     float3 cx;      /* x's colour (largest channel 1) and the log of its scale */
     float Lx = 0.0f;
-    int K = mv_seed_into(&s, (int)starts[id], &rs, z, xv, &ux, &rays);
+    int K = mv_seed_into(&s, (int)starts[id], &rng_seed, xv, wseed, rs, &ux, &rays);
     if (K > 0) {
         PathView xs = mv_self(xv, K);
         cx = mv_colour(&s, &xs, &Lx);
@@ -130,7 +138,7 @@ __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVerte
             a = fmin(1.0f, mv_manifold(&s, xv, K, code, ux, Fx, Lx, off, z, &y, &uy, &cy, &Ly, walks, &wsteps, &rays));
         } else {
             int dl, dm;
-            a = mv_bidir(&s, xv, K, ux, share, &r, z, &y, &uy, &cy, &dl, &dm, &rays);
+            a = mv_bidir(&s, xv, K, ux, share, &r, z, rs, &y, &uy, &cy, &dl, &dm, &rays);
         }
         float Fy = luminance(cy);
         if (!(Fy > 0.0f) || !isfinite(Fy)) a = 0.0f;

@@ -139,14 +139,14 @@ static inline int mv_build(const Scene* s, const __global LightVertex* xv, int K
  * ones), before the min(1, .); 0 if the move cannot be undone or builds
  * nothing. *col_to: to's colour up to a scalar. */
 static inline float mv_bidir_ratio(const Scene* s, const PathView* from, const PathView* to, int l, int m, float lens_p,
-                                   float3* col_to) {
+                                   __global float4* rs, float3* col_to) {
     const Camera c = s->info->camera;
     int maxv = mv_maxv(s), K = from->K, Ky = to->K, na = to->na, nd = m - l - 1;
     float fp = 1.0f / ((float)c.width * (float)c.height);
-    float Ry = mv_ratio(s, to, l, l + na + 1, fp, col_to);
+    float Ry = mv_ratio(s, to, l, l + na + 1, fp, rs, col_to);
     if (!(Ry > 0.0f)) return 0.0f;
     float3 cx;
-    float Rx = mv_ratio(s, from, l, m, fp, &cx);
+    float Rx = mv_ratio(s, from, l, m, fp, rs, &cx);
     float fwd = Rx * mv_pd(K, l, m) * mv_pa(K, l, m, maxv, na) * (1.0f - mv_pert_sel(from, lens_p));
     float rev = Ry * mv_pd(Ky, l, l + na + 1) * mv_pa(Ky, l, l + na + 1, maxv, nd) * (1.0f - mv_pert_sel(to, lens_p));
     if (!(fwd > 0.0f)) return 0.0f;  /* no split rebuilds from's segment: the move cannot be undone */
@@ -157,7 +157,8 @@ static inline float mv_bidir_ratio(const Scene* s, const PathView* from, const P
 /* The bidirectional mutation of x (K vertices, film point ux): builds y and
  * returns the acceptance (0: rejected outright); *l, *m the deletion. */
 static inline float mv_bidir(const Scene* s, const __global LightVertex* xv, int K, float2 ux, float lens_p, MvRng* r,
-                             BdVertex* z, PathView* y, float2* uy, float3* col_y, int* lo, int* mo, uint* rays) {
+                             BdVertex* z, __global float4* rs, PathView* y, float2* uy, float3* col_y, int* lo, int* mo,
+                             uint* rays) {
     const Camera c = s->info->camera;
     int maxv = mv_maxv(s);
     float4 q = mv_rand(r);
@@ -172,7 +173,7 @@ static inline float mv_bidir(const Scene* s, const __global LightVertex* xv, int
     float4 film = (float4)(0.0f, 0.0f, (float)c.width, (float)c.height);
     if (!mv_build(s, xv, K, l, m, na, j, film, r, z, y, uy, rays)) return 0.0f;
     PathView xs = mv_self(xv, K);
-    return fmin(1.0f, mv_bidir_ratio(s, &xs, y, l, m, lens_p, col_y));
+    return fmin(1.0f, mv_bidir_ratio(s, &xs, y, l, m, lens_p, rs, col_y));
 }
 
 #endif

@@ -8,7 +8,9 @@
 
 #define MV_NE_MAX 6               /* edges a bidirectional mutation deletes, at most */
 #define MV_NA_MAX (MV_NE_MAX - 1) /* vertices it adds, at most (the reverse deletes them) */
-#define MV_MAX_VERTS 65           /* a path's vertices, at most (max depth 64); seeds build them all privately */
+#define MV_MAX_VERTS 65           /* private scratch: a proposal's new vertices, at most (a path itself may be as
+                                     long as the depth: its vertices, a seed's walks and mv_ratio's factors
+                                     live in global memory sized to it) */
 #define MV_SEED_Q 0.6f            /* seed lengths: P(K) = 0.8 (1-q) q^(K-1) / (1 - q^Kmax) + 0.2 / Kmax */
 
 #define PV_DELTA 1                /* the path scatters here by a delta lobe */
@@ -19,12 +21,20 @@
                                      direction from the scene toward it; p a point far along w (nothing measures
                                      from it) */
 
-/* Storage: a chain's slot is MV_SLOT(K) LightVertex: [0] the header (p.x, p.y
+/* Storage: a chain's slot is mv_slot LightVertex: [0] the header (p.x, p.y
  * the film point, flags the length K), then y1 .. yK, each bd_pack'ed with
  * beta = its emission (the light end) and pad0 = PV_* flags, pad1 = the
- * light index (-1: none). */
-static inline int mv_maxv(const Scene* s) { return min(s->info->max_depth + 1, MV_MAX_VERTS); }
+ * light index (-1: none). Scratch in global memory, per work item: mv_ratio's
+ * factors (mv_ratio_lv LightVertex: three arrays of maxv + 2 float4), and for
+ * a seed the light walk (maxv; the camera walk goes in the slot) or, in the
+ * seed kernel, both walks. A chain's stride is mv_chain_lv; a seed candidate's
+ * mv_seed_lv. The host sizes its buffers by the same formulas
+ * (energy_chains.cpp mlt_layout). */
+static inline int mv_maxv(const Scene* s) { return s->info->max_depth + 1; }
 static inline int mv_slot(const Scene* s) { return mv_maxv(s) + 1; }
+static inline int mv_ratio_lv(const Scene* s) { return (3 * (mv_maxv(s) + 2) + 7) / 8; }
+static inline int mv_chain_lv(const Scene* s) { return mv_slot(s) + mv_maxv(s) + mv_ratio_lv(s); }
+static inline int mv_seed_lv(const Scene* s) { return 2 * mv_maxv(s) + mv_ratio_lv(s); }
 
 static inline LightVertex mv_pack(const BdVertex* v) {
     BdVertex c = *v;
@@ -48,7 +58,8 @@ static inline BdVertex mv_unpack(LightVertex lv) {
 typedef struct {
     const __global LightVertex* x;  /* x's y1 at x[0] */
     const BdVertex* z;
-    const BdVertex* w;              /* a seed's view (x unused): y1 .. yl = z[0 .. l-1], then w[K - i] (na = 0) */
+    const __global LightVertex* w;  /* a seed's view (z unused): y1 .. yl = x[0 .. l-1] (the camera walk), then
+                                       w[K - i] (the light walk reversed; na = 0) */
     int l, na, m, K;
     int fl_l, fl_r;
 } PathView;
@@ -56,7 +67,7 @@ typedef struct {
 static inline BdVertex pv_get(const PathView* v, int i) {
     BdVertex b;
     if (v->w) {
-        b = i <= v->l ? v->z[i - 1] : v->w[v->K - i];
+        b = mv_unpack(i <= v->l ? v->x[i - 1] : v->w[v->K - i]);
     } else {
         if (i > v->l && i <= v->l + v->na) return v->z[i - v->l - 1];
         b = mv_unpack(v->x[i <= v->l ? i - 1 : v->m + (i - v->l - v->na - 1) - 1]);
@@ -242,7 +253,8 @@ static inline float mv_camera_jacobian(const Scene* s, const BdVertex* v, float2
  * point (j >= 1; j = 0 joins y1 to the camera, and film_pdf * W * H such
  * proposals are made for one of the others). *col: the colour of f(y) up
  * to a scalar (0 if no split builds y). */
-static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, float film_pdf, float3* col) {
+static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, float film_pdf, __global float4* rs,
+                             float3* col) {
     float3 zero = (float3)(0.0f);
     *col = zero;
     int K = pv->K, na = b - l - 1, light_new = b == K + 1;
@@ -256,10 +268,13 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
         suf = mv_edge(&v, &n) * mv_span(s, pv, b + 1, K, &ls);
     }
     if (!bd_nonzero(pre) || !bd_nonzero(suf)) return 0.0f;
-    /* Factors of y_l .. y_min(b, K): fc, fl, fs; the light end's emission,
-     * its step factor Le |n.w| / pdf_dir and 1 / its point density if new. */
-    float3 FC[MV_MAX_VERTS + 2], FL[MV_MAX_VERTS + 2], FS[MV_MAX_VERTS + 2];
-    float EDGE[MV_MAX_VERTS + 2];   /* e(i, i+1) */
+    /* Factors of y_l .. y_min(b, K): fc, fl, fs (in global scratch rs: a seed's
+     * run over the whole path); the light end's emission, its step factor
+     * Le |n.w| / pdf_dir and 1 / its point density if new. */
+    int nf = mv_maxv(s) + 2;
+    __global float4* FC = rs;
+    __global float4* FL = rs + nf;
+    __global float4* FS = rs + 2 * nf;  /* w: e(i, i+1) */
     int top = min(b, K), lo = max(l, 1);
     float3 le_end = zero, lstep = zero;
     float pa = 1.0f;
@@ -270,16 +285,17 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
         float3 wc = normalize(pv_pos(s, pv, i - 1) - v.p);
         if (i < K) {
             BdVertex n = pv_get(pv, i + 1);
-            float3 wl = mv_dir(&v, &n), phi;
-            mv_factors(&v, wc, wl, &FS[k], &FC[k], &FL[k], &phi);
-            EDGE[k] = mv_edge(&v, &n);
+            float3 wl = mv_dir(&v, &n), phi, fs, fc, fl;
+            mv_factors(&v, wc, wl, &fs, &fc, &fl, &phi);
+            FS[k] = (float4)(fs, mv_edge(&v, &n));
+            FC[k] = (float4)(fc, 0.0f);
+            FL[k] = (float4)(fl, 0.0f);
         } else {
             le_end = mv_le(s, &v, wc);
             float pd = mv_emit_dir_pdf(s, &v, wc);
             lstep = pd > 0.0f ? le_end * (mv_cos(&v, wc) / pd) : zero;
-            FS[k] = le_end;
-            FC[k] = FL[k] = zero;
-            EDGE[k] = 0.0f;
+            FS[k] = (float4)(le_end, 0.0f);
+            FC[k] = FL[k] = (float4)(0.0f);
             if (light_new) {
                 pa = mv_light_point_pdf(s, &v);
                 end_sample_ok = pa > 0.0f;
@@ -289,7 +305,7 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
     }
     float cam = 0.0f;
     if (l == 0) {
-        FC[0] = (float3)(1.0f / film_pdf);
+        FC[0] = (float4)(1.0f / film_pdf);
         BdVertex v1 = pv_get(pv, 1);
         float2 u;
         float npix = (float)(s->info->camera.width * s->info->camera.height);
@@ -299,12 +315,12 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
     for (int j = 0; j <= na; ++j) {
         int c = l + j, d = c + 1;
         float3 C = pre * suf;
-        for (int i = l; i < c; ++i) C *= FC[i - l];
+        for (int i = l; i < c; ++i) C *= FC[i - l].xyz;
         if (c == 0) {
             /* light tracing: y1 seen by the camera */
             if (!(cam > 0.0f)) continue;
-            C *= cam * FS[1];
-            for (int i = 2; i <= top; ++i) C *= i == K ? lstep : FL[i];
+            C *= cam * FS[1].xyz;
+            for (int i = 2; i <= top; ++i) C *= i == K ? lstep : FL[i].xyz;
             if (light_new) C /= pa;
         } else if (d > K) {
             /* the camera side hit the light end */
@@ -313,8 +329,8 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
         } else {
             if (light_new && !end_sample_ok) continue;
             /* the connection y_c -- y_d: s_c e s_d (y_d the light end: its emission) */
-            C *= FS[c - l] * EDGE[c - l] * FS[d - l];
-            for (int i = d + 1; i <= top; ++i) C *= i == K ? lstep : FL[i - l];
+            C *= FS[c - l].xyz * FS[c - l].w * FS[d - l].xyz;
+            for (int i = d + 1; i <= top; ++i) C *= i == K ? lstep : FL[i - l].xyz;
             if (light_new) C /= pa;
         }
         float lc = luminance(C);

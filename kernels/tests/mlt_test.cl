@@ -4,17 +4,32 @@
  * of y -> x computed as a proposal from y (x's deleted vertices as the new
  * ones) must multiply to 1.
  * writes: out[4 id ..]: forward ratio, reverse ratio, K of x, K of y (-1: no
- * proposal built). slots: two path slots per work item (x, then y). */
+ * proposal built). slots: per work item its path slots (x, then y) and a
+ * seed's scratch (test_slot, sized as host/integrators/energy_chains.h
+ * mlt_layout). */
 #include "integrators/mlt.h"
 #include "integrators/mlt_manifold.h"
 
 #define TEST_SEED_STREAM 0x6d6c7473u  /* mlt.cl's MLT_SEED_STREAM */
 
+/* Work item id's part of `slots`: n path slots (mv_slot each), then a seed's
+ * scratch (mv_seed_lv: two walks, then mv_ratio's factors). */
+static __global LightVertex* test_slot(const Scene* s, __global LightVertex* slots, int id, int n, int k) {
+    return slots + (size_t)id * (size_t)(n * mv_slot(s) + mv_seed_lv(s)) + (size_t)k * (size_t)mv_slot(s);
+}
+static __global LightVertex* test_scratch(const Scene* s, __global LightVertex* slots, int id, int n) {
+    return test_slot(s, slots, id, n, n);
+}
+static __global float4* test_rs(const Scene* s, __global LightVertex* scratch) {
+    return (__global float4*)(scratch + 2 * mv_maxv(s));
+}
+
 /* Candidate id's seed path for pass `seed` written into slot xv (mv_seed_into,
  * as a chain replays it); returns its length (0: none). */
-static int test_seed(const Scene* s, int id, uint seed, __global LightVertex* xv, BdVertex* z, float2* ux, uint* rays) {
+static int test_seed(const Scene* s, int id, uint seed, __global LightVertex* xv, __global LightVertex* scratch,
+                     float2* ux, uint* rays) {
     MvRng r = {seed, 0u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
-    return mv_seed_into(s, id, &r, z, xv, ux, rays);
+    return mv_seed_into(s, id, &r, xv, scratch, test_rs(s, scratch), ux, rays);
 }
 
 /* The largest difference of two colours each over its largest channel (1 if either is black). */
@@ -28,16 +43,17 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (id >= npix) return;
-    int S = mv_slot(&s);
-    __global LightVertex* xv = slots + (size_t)id * 2 * S + 1;
-    __global LightVertex* yv = xv + S;
+    __global LightVertex* xv = test_slot(&s, slots, id, 2, 0) + 1;
+    __global LightVertex* yv = test_slot(&s, slots, id, 2, 1) + 1;
+    __global LightVertex* scratch = test_scratch(&s, slots, id, 2);
+    __global float4* rs = test_rs(&s, scratch);
     __global float* o = out + 4 * id;
     o[0] = o[1] = 0.0f;
     o[2] = o[3] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, scratch, &ux, &rays);
     if (K == 0) return;
     for (uint t = 0; t < 16; ++t) {
         MvRng r = {seed, 1u, (uint)id, 1u + t, 0u, 0x6d6c7463u};
@@ -45,10 +61,10 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
         float2 uy;
         float3 cy;
         int l, m;
-        float a = mv_bidir(&s, xv, K, ux, lens_p, &r, z, &y, &uy, &cy, &l, &m, &rays);
+        float a = mv_bidir(&s, xv, K, ux, lens_p, &r, z, rs, &y, &uy, &cy, &l, &m, &rays);
         if (!(a > 0.0f)) continue;
         PathView xs = mv_self(xv, K);
-        float fwd = mv_bidir_ratio(&s, &xs, &y, l, m, lens_p, &cy);
+        float fwd = mv_bidir_ratio(&s, &xs, &y, l, m, lens_p, rs, &cy);
         /* y into its own slot */
         for (int i = 0; i < K; ++i) yv[i] = xv[i];
         mv_commit(yv, K, &y);
@@ -62,7 +78,7 @@ __kernel void mlt_reciprocity(SCENE_PARAMS, __global LightVertex* slots, __globa
         xb.fl_r = m <= K ? xv[m - 1].pad0 : 0;
         PathView ys = mv_self(yv, Ky);
         float3 cx;
-        float rev = mv_bidir_ratio(&s, &ys, &xb, l, l + na + 1, lens_p, &cx);
+        float rev = mv_bidir_ratio(&s, &ys, &xb, l, l + na + 1, lens_p, rs, &cx);
         o[0] = fwd;
         o[1] = rev;
         o[2] = (float)K;
@@ -83,14 +99,15 @@ __kernel void mlt_caustic_self(SCENE_PARAMS, __global LightVertex* slots, __glob
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (id >= npix) return;
-    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global LightVertex* xv = test_slot(&s, slots, id, 1, 0) + 1;
+    __global LightVertex* scratch = test_scratch(&s, slots, id, 1);
     __global float* o = out + 8 * id;
     for (int i = 0; i < 8; ++i) o[i] = 0.0f;
     o[6] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, scratch, &ux, &rays);
     if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int m = mv_caustic_m(&xs);
@@ -131,14 +148,15 @@ __kernel void mlt_mchain_ratio(SCENE_PARAMS, __global LightVertex* slots, __glob
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (id >= npix) return;
-    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global LightVertex* xv = test_slot(&s, slots, id, 1, 0) + 1;
+    __global LightVertex* scratch = test_scratch(&s, slots, id, 1);
     __global float* o = out + 4 * id;
     o[0] = o[1] = o[2] = 0.0f;
     o[3] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0;
     float2 ux;
-    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, scratch, &ux, &rays);
     if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int code;
@@ -176,18 +194,18 @@ __kernel void mlt_replay_check(SCENE_PARAMS, __global LightVertex* slots, __glob
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (id >= npix) return;
-    __global LightVertex* xv = slots + (size_t)id * mv_slot(&s) + 1;
+    __global LightVertex* xv = test_slot(&s, slots, id, 1, 0) + 1;
+    __global LightVertex* scratch = test_scratch(&s, slots, id, 1);
     __global float* o = out + 4 * id;
-    BdVertex z[MV_MAX_VERTS], w[MV_MAX_VERTS];
     PathView a;
     float2 u, ur;
     int K;
     uint rays = 0;
     float3 col = (float3)(0.0f);
     MvRng r = {seed, 3u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
-    float e = mv_seed(&s, id, &r, z, w, &a, &u, &K, &col, &rays);
+    float e = mv_seed(&s, id, &r, scratch, scratch + mv_maxv(&s), test_rs(&s, scratch), &a, &u, &K, &col, &rays);
     MvRng rr = {seed, 3u, (uint)id, 0u, 0u, TEST_SEED_STREAM};
-    int Kr = mv_seed_into(&s, id, &rr, z, xv, &ur, &rays);
+    int Kr = mv_seed_into(&s, id, &rr, xv, scratch, test_rs(&s, scratch), &ur, &rays);
     o[0] = e;
     o[1] = (float)Kr;
     o[2] = Kr > 0 ? length(ur - u) : 0.0f;
@@ -212,15 +230,16 @@ __kernel void mlt_manifold_ratio(SCENE_PARAMS, __global LightVertex* slots, __gl
     Scene s = make_scene(SCENE_ARGS);
     int npix = info->camera.width * info->camera.height;
     if (id >= npix) return;
-    __global LightVertex* xv = slots + (size_t)(2 * id) * mv_slot(&s) + 1;
-    __global LightVertex* yv = slots + (size_t)(2 * id + 1) * mv_slot(&s) + 1;
+    __global LightVertex* xv = test_slot(&s, slots, id, 2, 0) + 1;
+    __global LightVertex* yv = test_slot(&s, slots, id, 2, 1) + 1;
+    __global LightVertex* scratch = test_scratch(&s, slots, id, 2);
     __global float* o = out + 4 * id;
     o[0] = o[1] = o[2] = 0.0f;
     o[3] = -1.0f;
     BdVertex z[MV_MAX_VERTS];
     uint rays = 0, walks[2] = {0, 0}, steps = 0;
     float2 ux;
-    int K = test_seed(&s, id, seed, xv, z, &ux, &rays);
+    int K = test_seed(&s, id, seed, xv, scratch, &ux, &rays);
     if (K == 0) return;
     PathView xs = mv_self(xv, K);
     int code, pk = mv_pert_kind(&xs, &code);
