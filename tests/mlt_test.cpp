@@ -459,6 +459,33 @@ TEST(Mlt, SampleModelsUnderTheSkyAndTheSun) {
     if (tried == 0) GTEST_SKIP() << "no sample models at " << samples;
 }
 
+// The seed candidates and the chains run in batches that bound their memory
+// (energy_chains.cpp; MLT_BATCH_BYTES sets the bound): batches of 6 seed
+// candidates and 6 chains give the image of one batch each, up to the order
+// of the film's atomic float additions (the numbers of a chain follow its
+// index in the generation, not its batch): every pixel within 1e-4 of the
+// largest, on the door at 24x24 (about 36 chains a generation).
+TEST(Mlt, BatchesGiveTheSameImage) {
+    auto ls = mlt_test::load(mlt_test::scene_path("door.gltf"), 24, 24);
+    RenderSettings st;
+    st.integrator = "mlt";
+    st.spp = 64;
+    st.max_depth = 16;
+    auto whole = mlt_test::render_image(ls, st);
+    const MltLayout m = mlt_layout(16);
+    const std::string bytes = std::to_string(6 * m.chain * sizeof(LightVertex));  // 6 chains, 6 seeds (m.seed < m.chain)
+    setenv("MLT_BATCH_BYTES", bytes.c_str(), 1);
+    auto batched = mlt_test::render_image(ls, st);
+    unsetenv("MLT_BATCH_BYTES");
+    ASSERT_EQ(whole.size(), batched.size());
+    double peak = 0, worst = 0;
+    for (float v : whole) peak = std::max(peak, (double)v);
+    for (size_t i = 0; i < whole.size(); ++i) worst = std::max(worst, std::fabs((double)whole[i] - batched[i]));
+    std::printf("door 24x24: largest pixel %.4f, largest difference batched - whole %.3g\n", peak, worst);
+    ASSERT_GT(peak, 0);
+    EXPECT_LT(worst, 1e-4 * peak);
+}
+
 // Paths longer than 65 vertices (issue 25 item 2: a path, a seed's walks
 // and mv_ratio's factors in global memory sized to the depth): a furnace of
 // albedo 0.98 and emission 0.02 (L = 1 without truncation) at max depth 128

@@ -23,6 +23,7 @@
 #include "energy_chains.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <random>
 
 #include "resample.h"
@@ -128,9 +129,13 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     // mlt: each seed's film point and colour, deposited if its chain cannot replay it
     if (cfg.replay) seed_info_ = dev.alloc(npix_ * 2 * sizeof(cl_float4), nullptr, "mlt seed film points");
     // mlt: seed candidates run in batches, so that their walks' scratch (sized to the depth) stays within
-    // 256 MiB and a quarter of the device's largest allocation
+    // 256 MiB and a quarter of the device's largest allocation (MLT_BATCH_BYTES=N: N bytes, for the tests
+    // of batching)
+    const char* batch_env = std::getenv("MLT_BATCH_BYTES");
+    const size_t batch_bytes = batch_env ? (size_t)std::strtoull(batch_env, nullptr, 10) : 0;
     if (cfg.seed_bytes > 0) {
-        const size_t budget = std::min<size_t>((size_t)256 << 20, (size_t)(dev.info().max_alloc / 4));
+        const size_t budget =
+            batch_bytes ? batch_bytes : std::min<size_t>((size_t)256 << 20, (size_t)(dev.info().max_alloc / 4));
         seed_batch_ = std::max<size_t>(1, std::min(npix_, budget / cfg.seed_bytes));
         seed_scratch_ = dev.alloc(seed_batch_ * cfg.seed_bytes, nullptr, "mlt seed walks");
     }
@@ -139,7 +144,14 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
     starts_ = dev.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
     // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
-    seeds_cap_ = cfg.replay ? starts_cap_ : npix_;
+    // mlt: the chains run in batches whose slots (sized to the depth) stay within 512 MiB and a quarter of the
+    // device's largest allocation
+    if (cfg.replay) {
+        const size_t budget =
+            batch_bytes ? batch_bytes : std::min<size_t>((size_t)512 << 20, (size_t)(dev.info().max_alloc / 4));
+        chain_batch_ = std::max<size_t>(1, budget / cfg.state_bytes);
+    }
+    seeds_cap_ = cfg.replay ? std::min(starts_cap_, chain_batch_) : npix_;
     seeds_ = dev.alloc(seeds_cap_ * cfg.state_bytes, nullptr, cfg.replay ? "mlt chain paths" : "ERPT seed paths");
     RngKey key = chain_rng_key(st_.seed, di);
     // The chains' key mixes the seed and the device (key.k0 is the seed itself: xor-ing them, as before,
@@ -187,8 +199,8 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
             starts_cap_ = list.size() * 2;
             starts_ = dev_.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
         }
-        if (cfg_.replay && list.size() > seeds_cap_) {
-            seeds_cap_ = list.size() * 2;
+        if (cfg_.replay && list.size() > seeds_cap_ && seeds_cap_ < chain_batch_) {
+            seeds_cap_ = std::min(list.size() * 2, chain_batch_);
             seeds_ = dev_.alloc(seeds_cap_ * cfg_.state_bytes, nullptr, "mlt chain paths");
         }
         dev_.write(starts_, list.data(), list.size() * sizeof(cl_uint));
@@ -199,7 +211,7 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
         if (cfg_.replay) set_arg(kc_, j++, seed_info_);
         set_arg(kc_, j++, rays_);
         set_arg(kc_, j++, stats_);
-        set_arg(kc_, j++, (cl_uint)list.size());
+        const cl_uint count_at = j++;
         set_arg(kc_, j++, (cl_uint)L_);
         set_arg(kc_, j++, (cl_float)ed);
         set_arg(kc_, j++, chain_seed_);
@@ -209,7 +221,13 @@ void EnergyChainDevice::run(unsigned long long g, const std::vector<double>& len
         set_arg(kc_, j++, SizeFamily::cdf(angle_w));
         set_arg(kc_, j++, (cl_float)st_.jump_cap);
         if (cfg_.replay) set_arg(kc_, j++, (cl_int)st_.manifold);
-        dev_.run(kc_, list.size());
+        const size_t batch = cfg_.replay ? seeds_cap_ : list.size();
+        for (size_t first = 0; first < list.size(); first += batch) {
+            const size_t n = std::min(batch, list.size() - first);
+            set_arg(kc_, count_at, (cl_uint)n);
+            if (cfg_.replay) set_arg(kc_, j, (cl_uint)first);
+            dev_.run(kc_, n);
+        }
     }
     out.film.resize(npix_ * 3);
     dev_.read(film_, out.film.data(), out.film.size() * sizeof(float));

@@ -87,7 +87,7 @@ private:
     Device& dev_;
     const EnergyChains cfg_;
     const RenderSettings& st_;
-    size_t npix_, spc_, starts_cap_, seeds_cap_, seed_batch_ = 0;
+    size_t npix_, spc_, starts_cap_, seeds_cap_, seed_batch_ = 0, chain_batch_ = 0;
     unsigned L_;
     GpuScene gs_;
     cl_kernel ks_, kc_;

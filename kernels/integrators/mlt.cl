@@ -5,8 +5,9 @@
  *   mv_seed_lv vertices of scratch); writes its energy and,
  *   in seed_info[2 pix], [2 pix + 1], its film point and the kept split's
  *   colour. reads: scene; writes: energy, seed_info, ray_count, scratch.
- * mlt_chains: chain id replays candidate starts[id] into its slot (slots +
- *   id * mv_chain_lv: the path, then the seed's light walk and mv_ratio's
+ * mlt_chains: chain id (first + the work item: the host runs the chains
+ *   in batches) replays candidate starts[id] into its slot (slots + item *
+ *   mv_chain_lv: the path, then the seed's light walk and mv_ratio's
  *   scratch) and makes `steps` mutations (bidirectional, or with
  *   probability `share` a perturbation for a path one can move: lens,
  *   caustic for E D S+ L, multi-chain for E S* D S+ ...; with `manifold` 1
@@ -55,11 +56,13 @@ __kernel void mlt_seed(SCENE_PARAMS, __global float* energy, __global float4* se
 __kernel void mlt_chains(SCENE_PARAMS, __global float* film, __global LightVertex* slots, const __global uint* starts,
                          const __global float4* seed_info, __global uint* ray_count, __global uint* stats, uint count,
                          uint steps, float ed, uint seed, uint gen, float share, float4 lens_cdf, float4 angle_cdf, float jump_cap,
-                         int manifold) {
-    uint id = get_global_id(0);
-    if (id >= count) return;
+                         int manifold, uint first) {
+    /* chains first .. first + count - 1 of the generation, in this batch's slots (the host bounds their memory) */
+    uint gid = get_global_id(0);
+    if (gid >= count) return;
+    uint id = first + gid;
     Scene s = make_scene(SCENE_ARGS);
-    __global LightVertex* slot = slots + (size_t)id * (size_t)mv_chain_lv(&s);
+    __global LightVertex* slot = slots + (size_t)gid * (size_t)mv_chain_lv(&s);
     __global LightVertex* xv = slot + 1;
     __global LightVertex* wseed = slot + mv_slot(&s);  /* the seed's light walk */
     __global float4* rs = (__global float4*)(wseed + mv_maxv(&s));

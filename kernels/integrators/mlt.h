@@ -1,6 +1,6 @@
 /* mlt.h: Metropolis light transport over paths (Veach and Guibas 1997;
  * Veach 1997 ch. 11): a chain's state is the whole path y1 .. yK (yK on a
- * light, y0 the pinhole; at most MV_MAX_VERTS vertices), mutated by the
+ * light or at infinity, y0 the pinhole; at most max depth + 1 vertices), mutated by the
  * bidirectional mutation and the lens, caustic and multi-chain perturbations.
  *
  * Measure and contribution. The film point u replaces y1 (as in lens.h:

@@ -345,7 +345,9 @@ static inline float mv_ratio(const Scene* s, const PathView* pv, int l, int b, f
 
 typedef struct { uint k0, k1, a, b, n, stream; } MvRng;
 static inline float4 mv_rand(MvRng* r) {
-    Rand4 q = rng4(r->k0, r->k1, r->a, r->b + (r->n++ << 16), 0u, r->stream);
+    /* n's high half in the dim word: a seed of K vertices draws about 2K + 4 numbers, past 65535 at depth 32765 */
+    uint n = r->n++;
+    Rand4 q = rng4(r->k0, r->k1, r->a, r->b + (n << 16), n >> 16, r->stream);
     return (float4)(uint_to_unit(q.x), uint_to_unit(q.y), uint_to_unit(q.z), uint_to_unit(q.w));
 }
 
