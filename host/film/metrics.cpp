@@ -39,24 +39,31 @@ double half_image_rel_mse(const std::vector<float>& full, double n, const std::v
         return -1;
     const double w = n_half * nb / (n * n);
     double e = 0;
-    float win[9];
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x)
             for (int c = 0; c < 3; ++c) {
                 const size_t i = 3 * ((size_t)y * width + x) + c;
-                // the reference's stand-in: the median of the 3x3 pixels around (fewer at the border), which a
-                // firefly in this pixel does not move
+                // the reference's stand-in: the mean of the 3x3 pixels around (fewer at the border) less their
+                // largest, which a firefly in this pixel does not move (a median sits below the mean where the
+                // noise is skewed: it made the estimate 1.30x the truth on the door's pt, 1.38x on the
+                // caustic's bdpt, against 1.06x and 0.96x this way; docs/usage.md)
                 int k = 0;
+                double sum = 0, top = -INFINITY;
                 for (int dy = -1; dy <= 1; ++dy)
                     for (int dx = -1; dx <= 1; ++dx) {
                         const int xx = x + dx, yy = y + dy;
-                        if (xx >= 0 && yy >= 0 && xx < width && yy < height) win[k++] = full[3 * ((size_t)yy * width + xx) + c];
+                        if (xx >= 0 && yy >= 0 && xx < width && yy < height) {
+                            const double v = full[3 * ((size_t)yy * width + xx) + c];
+                            sum += v;
+                            top = std::max(top, v);
+                            ++k;
+                        }
                     }
-                std::nth_element(win, win + k / 2, win + k);
+                const double trimmed = k > 1 ? (sum - top) / (k - 1) : sum;
                 const double m = full[i], a = half[i], b = (n * m - n_half * a) / nb;
                 // ... or the smaller half where both halves see more (a highlight smaller than 3x3 pixels:
                 // the light seen through glass), which a firefly in one half does not move either
-                const double r = std::max((double)win[k / 2], std::min(a, b));
+                const double r = std::max(trimmed, std::min(a, b));
                 e += w * (a - b) * (a - b) / (r * r + 0.01);
             }
     return e / full.size();

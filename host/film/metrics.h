@@ -25,7 +25,7 @@ inline double luminance(const T* rgb) {
 // mean is (n full - n_half half) / (n - n_half). For independent halves a, b
 // the full mean's variance is (a - b)^2 n_a n_b / n^2 in expectation, divided
 // here as relMSE divides its squared error, by r^2 + 0.01, with the larger of
-// the median of the image's 3x3 pixels around and the smaller half's value in
+// the mean of the image's 3x3 pixels around less their largest and the smaller half's value in
 // place of the reference r (the pixel's own value would hold a firefly the
 // estimate must see; neither of these moves with a firefly in one half). -1 when either half is
 // empty. Both images width x height, 3 floats per pixel.
