@@ -46,6 +46,12 @@ std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, ml
     return film.image();
 }
 
+double mean_value(const std::vector<float>& v) {
+    double sum = 0;
+    for (float x : v) sum += x;
+    return v.empty() ? 0.0 : sum / v.size();
+}
+
 double rel_mse(const std::vector<float>& x, const std::vector<float>& r) { return mlt::image_error(x, r).rel_mse; }
 
 double mean_luminance(const std::vector<float>& rgb) { return mlt::mean_luminance(rgb); }
@@ -98,10 +104,8 @@ void check_furnace(const std::string& path, double expected, int spp, int max_de
     mlt::RenderStats rs;
     auto img = render_image(ls, st, &rs);
     ASSERT_TRUE(all_finite(img));
-    double mean = 0, var = 0, worst = 0;
+    double mean = mean_value(img), var = 0, worst = 0;
     size_t n = img.size();
-    for (float v : img) mean += v;
-    mean /= n;
     for (float v : img) { var += (v - mean) * (v - mean); worst = std::max(worst, std::fabs(v - expected)); }
     double sd = std::sqrt(var / (n - 1));
     // Truncation at max_depth leaves rho^(D+1) of the answer: below 1e-6 here.

@@ -39,6 +39,8 @@ std::vector<float> render_image(const LoadedScene& s, mlt::RenderSettings st, ml
 // Mean of (x - r)^2 / (r^2 + 0.01) over pixels and channels (DESIGN.md relMSE).
 double rel_mse(const std::vector<float>& x, const std::vector<float>& r);
 double mean_luminance(const std::vector<float>& rgb);
+// Mean of every value (pixels and channels; 0 if empty): a grey image's level.
+double mean_value(const std::vector<float>& v);
 bool all_finite(const std::vector<float>& v);
 // Upper tail of chi-square with k degrees of freedom (Wilson-Hilferty approximation).
 double chi2_pvalue(double x, int k);

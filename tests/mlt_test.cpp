@@ -346,9 +346,7 @@ TEST(Mlt, AdaptedLensSizesKeepTheFurnace) {
         RenderStats rs;
         auto img = mlt_test::render_image(ls, st, &rs);
         ASSERT_TRUE(mlt_test::all_finite(img));
-        double mean = 0;
-        for (float v : img) mean += v;
-        mean /= img.size();
+        const double mean = mlt_test::mean_value(img);
         const std::string& j = rs.extra_json;
         size_t at = j.find("\"lens_weights_per_generation\"");
         ASSERT_NE(at, std::string::npos);
@@ -506,9 +504,7 @@ TEST(Mlt, DeepPathsInAFurnace) {
         RenderStats rs;
         auto img = mlt_test::render_image(ls, st, &rs);
         ASSERT_TRUE(mlt_test::all_finite(img));
-        double mean = 0;
-        for (float v : img) mean += v;
-        mean /= img.size();
+        const double mean = mlt_test::mean_value(img);
         const double expected = le * (1 - std::pow(rho, 129)) / (1 - rho), at64 = le * (1 - std::pow(rho, 65)) / (1 - rho);
         std::printf("%s at max depth 128: mean %.4f, expected %.4f (depth 64: %.4f); %s\n", st.integrator.c_str(), mean,
                     expected, at64, rs.extra_text.c_str());

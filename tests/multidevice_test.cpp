@@ -30,9 +30,7 @@ double furnace_mean_on_two_devices(const std::string& integrator, int spp, const
     int w = 0, h = 0;
     auto img = mlt::read_image(out, &w, &h);
     EXPECT_EQ(w, 24);
-    double mean = 0;
-    for (float v : img) mean += v;
-    return img.empty() ? 0.0 : mean / img.size();
+    return mlt_test::mean_value(img);
 }
 
 // Tolerance: 2% of L_e/(1-rho) = 2. The path tracer's image mean has a

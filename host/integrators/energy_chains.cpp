@@ -104,6 +104,14 @@ namespace {
 const int kAcceptedAt[kMaxEnergyKinds] = {0, 5, 8, 11, 32}, kProposedAt[kMaxEnergyKinds] = {1, 6, 9, 12, 33},
           kJumpAt[kMaxEnergyKinds] = {3, 7, 10, 13, 34};
 
+// mlt's seed scratch and chain slots run in batches of at most this many bytes: `cap`, and a quarter of the
+// device's largest allocation (MLT_BATCH_BYTES=N: N bytes, for the tests of batching).
+size_t batch_budget(const Device& dev, size_t cap) {
+    const char* env = std::getenv("MLT_BATCH_BYTES");
+    const size_t given = env ? (size_t)std::strtoull(env, nullptr, 10) : 0;
+    return given ? given : std::min<size_t>(cap, (size_t)(dev.info().max_alloc / 4));
+}
+
 SceneInfo energy_scene_info(const RenderContext& ctx) {
     const RenderSettings& st = ctx.settings;
     return make_scene_info(ctx.scene, ctx.bvh, st.max_depth, st.rr_depth, make_filter(st.filter));
@@ -129,14 +137,9 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     // mlt: each seed's film point and colour, deposited if its chain cannot replay it
     if (cfg.replay) seed_info_ = dev.alloc(npix_ * 2 * sizeof(cl_float4), nullptr, "mlt seed film points");
     // mlt: seed candidates run in batches, so that their walks' scratch (sized to the depth) stays within
-    // 256 MiB and a quarter of the device's largest allocation (MLT_BATCH_BYTES=N: N bytes, for the tests
-    // of batching)
-    const char* batch_env = std::getenv("MLT_BATCH_BYTES");
-    const size_t batch_bytes = batch_env ? (size_t)std::strtoull(batch_env, nullptr, 10) : 0;
+    // 256 MiB (batch_budget)
     if (cfg.seed_bytes > 0) {
-        const size_t budget =
-            batch_bytes ? batch_bytes : std::min<size_t>((size_t)256 << 20, (size_t)(dev.info().max_alloc / 4));
-        seed_batch_ = std::max<size_t>(1, std::min(npix_, budget / cfg.seed_bytes));
+        seed_batch_ = std::max<size_t>(1, std::min(npix_, batch_budget(dev, (size_t)256 << 20) / cfg.seed_bytes));
         seed_scratch_ = dev.alloc(seed_batch_ * cfg.seed_bytes, nullptr, "mlt seed walks");
     }
     rays_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
@@ -144,13 +147,8 @@ EnergyChainDevice::EnergyChainDevice(RenderContext& ctx, Device& dev, int di, co
     starts_cap_ = std::max<size_t>(1, npix_ / spc_ * 2);
     starts_ = dev.alloc(starts_cap_ * sizeof(cl_uint), nullptr, "chain starts");
     // erpt: a seed path per pixel; mlt: a path slot per chain (grown with the chains).
-    // mlt: the chains run in batches whose slots (sized to the depth) stay within 512 MiB and a quarter of the
-    // device's largest allocation
-    if (cfg.replay) {
-        const size_t budget =
-            batch_bytes ? batch_bytes : std::min<size_t>((size_t)512 << 20, (size_t)(dev.info().max_alloc / 4));
-        chain_batch_ = std::max<size_t>(1, budget / cfg.state_bytes);
-    }
+    // mlt: the chains run in batches whose slots (sized to the depth) stay within 512 MiB (batch_budget)
+    if (cfg.replay) chain_batch_ = std::max<size_t>(1, batch_budget(dev, (size_t)512 << 20) / cfg.state_bytes);
     seeds_cap_ = cfg.replay ? std::min(starts_cap_, chain_batch_) : npix_;
     seeds_ = dev.alloc(seeds_cap_ * cfg.state_bytes, nullptr, cfg.replay ? "mlt chain paths" : "ERPT seed paths");
     RngKey key = chain_rng_key(st_.seed, di);
