@@ -14,6 +14,9 @@ static inline void atomic_add_float(volatile __global float* p, float v) {
     } while (old != assumed);
 }
 
+/* Where chain c's half of a two-image film starts (chains.cl): the even chains' image, then the odd's. */
+#define FILM_HALF(info, c) ((size_t)((c) & 1) * 3 * (size_t)(info)->camera.width * (size_t)(info)->camera.height)
+
 static inline float filter_1d(const __global SceneInfo* info, float x) {
     float r = info->filter_radius;
     return fmax(0.0f, exp(-info->filter_alpha * x * x) - exp(-info->filter_alpha * r * r));

@@ -205,7 +205,7 @@ TEST(Tools, CompareDiffCropAndSrgb) {
 // The progress line: the share done, the seconds, the rate and the time left
 // (seconds x (1 - f) / f), in minutes or hours when long; without a stop
 // condition only the seconds and the rate; the reference-free relMSE estimate
-// last, when there is one (pt, bdpt).
+// last, when there is one.
 TEST(Progress, LineShowsRateAndEta) {
     EXPECT_EQ(progress_text(0.25, 10.0, 2.5e6, "samples"), " 25.0%  10.0 s  250k samples/s  ETA 30 s");
     EXPECT_EQ(progress_text(0.02, 60.0, 1.2e9, "mutations"), "  2.0%  60.0 s  20.0M mutations/s  ETA 49 min");
@@ -250,18 +250,22 @@ TEST(ErrorEstimate, HalvesGiveTheFullMeansRelMse) {
     EXPECT_LT(half_image_rel_mse(full, n, half, n, w, h), 0) << "the other half is empty";
 }
 
-// --target-error on pt and bdpt: the render stops once the estimate reaches
-// the target, and the true relMSE against the committed 48x48 reference (pt,
-// 32768 spp, depth 8; its own noise is ~1e-5 here) is at most 1.5x the target
-// and not far below it: the estimate is conservative (Owen-scrambled Sobol'
-// points make the full image better than two independent halves say: 1.2-1.4x
-// on the Cornell box), so [1/3, 1.5] x the target. The chains are refused.
+// --target-error on every integrator: the render stops once the estimate
+// reaches the target, and the true relMSE against the committed 48x48
+// reference (pt, 32768 spp, depth 8; its own noise is ~1e-5 here) is at most
+// 1.5x the target (the bound) and above a third of it (the estimate
+// is taken every tenth of the time so far, so a render stops within ~10% of
+// where it reached the target, and the estimate read 0.76-1.24x the truth over
+// the integrators and scenes measured: docs/usage.md). The chains' target is
+// looser (0.008) so that each stops within a few seconds. mmlt --hybrid,
+// whose parts run one after the other, refuses it.
 TEST(ErrorEstimate, TargetErrorStopsNearTheTarget) {
     auto ls = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 48, 48);
     int w = 0, h = 0;
     auto ref = read_image(std::string(MLT_SOURCE_DIR) + "/tests/data/ref_cornell_48.exr", &w, &h);
-    const double target = 0.001;
-    for (const char* integ : {"pt", "bdpt"}) {
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
+        const std::string name = integ;
+        const double target = name == "pt" || name == "bdpt" ? 0.001 : 0.008;
         RenderSettings st;
         st.integrator = integ;
         st.max_depth = 8;
@@ -280,8 +284,8 @@ TEST(ErrorEstimate, TargetErrorStopsNearTheTarget) {
     }
     int rc = 0;
     std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") +
-                                            " --integrator pssmlt --target-error 0.01 --quiet -o " +
-                                            mlt_test::tmp_path("target_pssmlt.exr"),
+                                            " --integrator mmlt --hybrid 0.5 --target-error 0.01 --quiet -o " +
+                                            mlt_test::tmp_path("target_hybrid.exr"),
                                         &rc);
     EXPECT_EQ(WEXITSTATUS(rc), 2) << out;
     EXPECT_NE(out.find("--target-error"), std::string::npos) << out;

@@ -74,8 +74,8 @@ static const char* kUsage =
     "                        and point lights) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
-    "  --target-error E      pt, bdpt: stop when the relMSE estimated from two half-images (no reference) reaches E;\n"
-    "                        with --time or --spp, whichever comes first [off]\n"
+    "  --target-error E      stop when the relMSE estimated from two independent half-images (no reference) reaches E;\n"
+    "                        with --time or --spp, whichever comes first; not with --hybrid [off]\n"
     "  --max-depth D         maximum number of bounces (Russian roulette ends most paths sooner) [64]\n"
     "  --rr-depth D          Russian roulette from bounce D on [3]\n"
     "  --sampler NAME        pt, bdpt: sobol (Owen-scrambled Sobol' points per pixel) or independent [sobol]\n"
@@ -373,7 +373,6 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
         {"--perturb-share", {"mlt", "pmc"}},
         {"--manifold", {"mlt", "pmc"}},
         {"--mnee", {"pt", "bdpt"}},
-        {"--target-error", {"pt", "bdpt"}},
         {"--weight-floor", {"pmc"}},
         {"--jump-cap", {"pmc"}},
         {"--adapt-rate", {"pmc", "erpt", "mlt"}},
@@ -390,6 +389,9 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
                     st.integrator + ")");
     }
     if (st.path_weight >= 0 && st.pmc_paths == "none") usage_error("--path-weight needs --pmc-paths erpt or mlt");
+    if (st.hybrid > 0 && st.target_error > 0)
+        usage_error("--target-error does not apply to mmlt --hybrid (its two parts run one after the other, each its share of "
+                    "--time or --spp)");
     if (!st.sampler.empty() && st.integrator != "pt" && st.integrator != "bdpt" && !(st.integrator == "mmlt" && st.hybrid > 0))
         usage_error("--sampler is a pt and bdpt option (got --integrator " + st.integrator + ")");
 }

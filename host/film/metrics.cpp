@@ -32,41 +32,127 @@ ImageError image_error(const std::vector<float>& x, const std::vector<float>& r)
     return e;
 }
 
-double half_image_rel_mse(const std::vector<float>& full, double n, const std::vector<float>& half, double n_half, int width,
-                          int height) {
-    const double nb = n - n_half;
-    if (!(n_half > 0) || !(nb > 0) || full.size() != half.size() || full.size() != (size_t)width * height * 3 || full.empty())
-        return -1;
-    const double w = n_half * nb / (n * n);
-    double e = 0;
+namespace {
+
+// Per channel, the mean of the pixels within `radius` of each pixel (a square, clipped at the border) less
+// their largest: sums and maxima by separable passes.
+std::vector<double> trimmed_local_mean(const std::vector<double>& img, int width, int height, int radius) {
+    const size_t n = img.size();
+    std::vector<double> hs(n), hm(n), out(n);
     for (int y = 0; y < height; ++y)
         for (int x = 0; x < width; ++x)
             for (int c = 0; c < 3; ++c) {
-                const size_t i = 3 * ((size_t)y * width + x) + c;
-                // the reference's stand-in: the mean of the 3x3 pixels around (fewer at the border) less their
-                // largest, which a firefly in this pixel does not move (a median sits below the mean where the
-                // noise is skewed: it made the estimate 1.30x the truth on the door's pt, 1.38x on the
-                // caustic's bdpt, against 1.06x and 0.96x this way; docs/usage.md)
-                int k = 0;
-                double sum = 0, top = -INFINITY;
-                for (int dy = -1; dy <= 1; ++dy)
-                    for (int dx = -1; dx <= 1; ++dx) {
-                        const int xx = x + dx, yy = y + dy;
-                        if (xx >= 0 && yy >= 0 && xx < width && yy < height) {
-                            const double v = full[3 * ((size_t)yy * width + xx) + c];
-                            sum += v;
-                            top = std::max(top, v);
-                            ++k;
-                        }
-                    }
-                const double trimmed = k > 1 ? (sum - top) / (k - 1) : sum;
-                const double m = full[i], a = half[i], b = (n * m - n_half * a) / nb;
-                // ... or the smaller half where both halves see more (a highlight smaller than 3x3 pixels:
-                // the light seen through glass), which a firefly in one half does not move either
-                const double r = std::max(trimmed, std::min(a, b));
-                e += w * (a - b) * (a - b) / (r * r + 0.01);
+                double s = 0, m = -INFINITY;
+                for (int xx = std::max(0, x - radius); xx <= std::min(width - 1, x + radius); ++xx) {
+                    const double v = img[3 * ((size_t)y * width + xx) + c];
+                    s += v;
+                    m = std::max(m, v);
+                }
+                hs[3 * ((size_t)y * width + x) + c] = s;
+                hm[3 * ((size_t)y * width + x) + c] = m;
             }
-    return e / full.size();
+    for (int y = 0; y < height; ++y) {
+        const int y0 = std::max(0, y - radius), y1 = std::min(height - 1, y + radius);
+        for (int x = 0; x < width; ++x) {
+            const int k = (y1 - y0 + 1) * (std::min(width - 1, x + radius) - std::max(0, x - radius) + 1);
+            for (int c = 0; c < 3; ++c) {
+                double s = 0, m = -INFINITY;
+                for (int yy = y0; yy <= y1; ++yy) {
+                    const size_t j = 3 * ((size_t)yy * width + x) + c;
+                    s += hs[j];
+                    m = std::max(m, hm[j]);
+                }
+                out[3 * ((size_t)y * width + x) + c] = k > 1 ? (s - m) / (k - 1) : s;
+            }
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+namespace {
+
+// The estimate from the full image m, its per-channel variance var and two independent half-images a, b
+// (each an estimate of m on its own).
+double estimate_from(const std::vector<double>& m, const std::vector<double>& var, const std::vector<double>& a,
+                     const std::vector<double>& b, int width, int height) {
+    // The reference's stand-in (docs/usage.md has the figures that chose it): the mean of the 9x9 pixels
+    // around less their largest, which neither a firefly nor the chains' spatially correlated blotches move
+    // much (the 3x3 one made the door's erpt and mlt estimates 0.6x the truth); or, where larger, the
+    // smaller of the two halves' own 3x3 means less their largest: a highlight smaller than the window
+    // (a caustic's focus, the light seen through glass) that both halves see.
+    const std::vector<double> wide = trimmed_local_mean(m, width, height, 4);
+    const std::vector<double> ta = trimmed_local_mean(a, width, height, 1), tb = trimmed_local_mean(b, width, height, 1);
+    double e = 0;
+    for (size_t i = 0; i < m.size(); ++i) {
+        const double r = std::max(wide[i], std::min(ta[i], tb[i]));
+        e += var[i] / (r * r + 0.01);
+    }
+    const double out = e / (double)m.size();
+    return std::isfinite(out) ? out : -1;  // a non-finite pixel: no estimate
+}
+
+bool usable(const HalfImages& h) {
+    return h.n_half > 0 && h.n > h.n_half && !h.full.empty() && h.full.size() == h.half.size() &&
+           h.full.size() == (size_t)h.width * h.height * 3;
+}
+
+// The halves' images (the other half's is (n full - n_half half) / (n - n_half)) and the full mean's
+// per-channel variance, (a - b)^2 n_a n_b / n^2 in expectation for independent halves.
+void split(const HalfImages& h, std::vector<double>& a, std::vector<double>& b, std::vector<double>& var) {
+    const double nb = h.n - h.n_half, w = h.n_half * nb / (h.n * h.n);
+    a.resize(h.full.size());
+    b.resize(h.full.size());
+    var.resize(h.full.size());
+    for (size_t i = 0; i < h.full.size(); ++i) {
+        a[i] = h.half[i];
+        b[i] = (h.n * (double)h.full[i] - h.n_half * a[i]) / nb;
+        var[i] = w * (a[i] - b[i]) * (a[i] - b[i]);
+    }
+}
+
+}  // namespace
+
+double half_image_rel_mse(const HalfImages& h) {
+    if (!usable(h)) return -1;
+    std::vector<double> m(h.full.begin(), h.full.end()), a, b, var;
+    split(h, a, b, var);
+    return estimate_from(m, var, a, b, h.width, h.height);
+}
+
+double half_image_rel_mse(const std::vector<float>& full, double n, const std::vector<float>& half, double n_half, int width,
+                          int height) {
+    return half_image_rel_mse(HalfImages{full, half, n, n_half, width, height});
+}
+
+double summed_half_image_rel_mse(const HalfImages& x, const HalfImages& y) {
+    const bool ux = usable(x), uy = usable(y);
+    if (!ux && !uy) return -1;
+    const HalfImages& any = ux ? x : y;
+    const size_t count = any.full.size();
+    std::vector<double> m(count, 0.0), a(count, 0.0), b(count, 0.0), var(count, 0.0);
+    for (const HalfImages* p : {&x, &y}) {
+        if (p->full.size() != count) {
+            if (!p->full.empty()) return -1;
+            continue;  // no image: nothing to add
+        }
+        std::vector<double> pa, pb, pv;
+        if (usable(*p)) {
+            split(*p, pa, pb, pv);
+        } else {  // no halves: its image in both, no variance seen
+            pa.assign(p->full.begin(), p->full.end());
+            pb = pa;
+            pv.assign(count, 0.0);
+        }
+        for (size_t i = 0; i < count; ++i) {
+            m[i] += p->full[i];
+            a[i] += pa[i];
+            b[i] += pb[i];
+            var[i] += pv[i];
+        }
+    }
+    return estimate_from(m, var, a, b, any.width, any.height);
 }
 
 double reference_rel_mse(const std::vector<float>& r, const std::vector<float>& var) {

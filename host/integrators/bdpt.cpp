@@ -41,7 +41,7 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
             dev.alloc(batch * std::max(1, depth) * sizeof(LightVertex), nullptr, "BDPT light vertices"));
         SamplePass p;
         p.scratch_bytes = lverts->bytes();
-        p.run = [&dev, &gs, &film_buf, &rays, k, batch, lverts, seed, mode, npix](unsigned first, unsigned n) {
+        p.run = [&dev, &gs, &film_buf, &rays, k, batch, lverts, seed, mode, npix](unsigned first, unsigned n, unsigned stream) {
             for (size_t off = 0; off < npix; off += batch) {
                 size_t count = std::min(batch, npix - off);
                 cl_uint i = gs.bind(k, 0);
@@ -50,6 +50,7 @@ RenderStats render_bdpt(RenderContext& ctx, Film& film) {
                 set_arg(k, i++, rays);
                 set_arg(k, i++, (cl_uint)seed);
                 set_arg(k, i++, (cl_int)mode);
+                set_arg(k, i++, (cl_uint)stream);
                 set_arg(k, i++, (cl_uint)off);
                 set_arg(k, i++, (cl_uint)count);
                 set_arg(k, i++, (cl_uint)first);

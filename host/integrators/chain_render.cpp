@@ -12,7 +12,7 @@ double ChainRunShared::elapsed() const { return clock.elapsed(); }
 
 bool ChainRunShared::out_of_time(const RenderSettings& st) const {
     return interrupt_flag().load() || peer_stop_flag().load() || (st.time_limit > 0 && elapsed() >= st.time_limit) ||
-           (budget && spent.load() >= budget);
+           (budget && spent.load() >= budget) || target_met.load();
 }
 
 void ChainRunShared::merge_kinds(const std::vector<KindTotals>& k) {
@@ -36,6 +36,7 @@ void ChainRunShared::set_population(ChainPipeline& cp, int n) {
     std::lock_guard<std::mutex> lk(mu);
     bytes_per_chain = (int)ChainPipeline::bytes_per_chain(cp.dims());
     population += n;
+    half_population += (n + 1) / 2;
 }
 
 double ChainRunShared::launched(int di, double work, std::chrono::steady_clock::time_point start) {
@@ -83,6 +84,8 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
     std::atomic<int> running{(int)ctx.devices.size()};
     sh.tally.clear();
     for (Device* d : ctx.devices) sh.tally.push_back(DeviceTally{d->info().name});
+    sh.watch.target = ctx.settings.target_error;
+    if (ctx.log && sh.watch.halves) ctx.log->set_estimate([&] { return sh.watch.take(); });
     for (size_t d = 0; d < ctx.devices.size(); ++d)
         threads.emplace_back([&, d] {
             try {
@@ -98,6 +101,7 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
         });
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
+        if (sh.watch.tick(sh.elapsed(), (bool)ctx.progress)) sh.target_met = true;
         if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot);
         if (ctx.saver && sh.mutations > 0) ctx.saver->tick(sh.elapsed(), snapshot);
         if (ctx.peers && ctx.peers->poll(sh.elapsed(), snapshot, (double)sh.spent.load(), sh.mutations))
@@ -106,11 +110,12 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
             const auto& st = ctx.settings;
             double f = sh.budget ? (double)sh.spent.load() / sh.budget
                                  : (st.time_limit > 0 ? sh.elapsed() / st.time_limit : -1.0);
-            ctx.progress(f, sh.elapsed(), (double)sh.mutations, "mutations", -1.0);
+            ctx.progress(f, sh.elapsed(), (double)sh.mutations, "mutations", sh.watch.shown);
         }
     }
     for (auto& t : threads) t.join();
     if (ctx.log) ctx.log->tick(sh.elapsed(), sh.mutations, snapshot, true);
+    if (ctx.log) ctx.log->set_estimate(nullptr);  // it refers to the integrator's state
     for (auto& e : errors)
         if (!e.empty()) return e;
     return "";

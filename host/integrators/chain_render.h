@@ -18,6 +18,13 @@ namespace mlt {
 struct ChainRunShared {
     std::mutex mu;
     std::vector<double> film;              // summed device films
+    // The error estimate's half-image (EstimateWatch): the film sums of the even chains (pssmlt, mmlt:
+    // chains live the whole render, each device's film holds the even and the odd chains' apart) or of
+    // every other generation (pmc, erpt, mlt: each generation is an independent unbiased image).
+    std::vector<double> half;
+    int half_population = 0;               // the even chains, all devices (pssmlt, mmlt)
+    EstimateWatch watch;                   // run_on_devices ticks it; its target stops the render
+    std::atomic<bool> target_met{false};
     std::vector<KindTotals> kinds;         // summed over the whole render
     std::vector<std::string> kind_names;
     unsigned long long mutations = 0, rays = 0;

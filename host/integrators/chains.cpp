@@ -150,12 +150,12 @@ ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh
       key_(key) {
     stats_ = dev.alloc(MAX_KINDS * sizeof(KindStats), nullptr, "kind statistics");
     params_ = dev.alloc(sizeof(MutationParams), nullptr, "mutation parameters");
-    film_ = dev.alloc(npix_ * 3 * sizeof(float), nullptr, "film");
+    film_ = dev.alloc(2 * npix_ * 3 * sizeof(float), nullptr, "film");  // the even and the odd chains' images
     ray_count_ = dev.alloc(sizeof(cl_uint), nullptr, "ray counter");
     dev.fill_zero(stats_);
     dev.fill_zero(film_);
     dev.fill_zero(ray_count_);
-    bytes_ = npix_ * 3 * sizeof(float) + gs_.bytes;
+    bytes_ = 2 * npix_ * 3 * sizeof(float) + gs_.bytes;
     if (st.integrator == "mmlt") {
         mmlt_ = true;
         depths_ = std::max(0, st.max_depth) + 1;
@@ -350,11 +350,14 @@ void ChainPipeline::step(int n, float scale, double* times) {
     if (times) { times[0] += t0; times[1] += t1; times[2] += t2; times[3] += t3; }
 }
 
-std::vector<KindTotals> ChainPipeline::flush(std::vector<double>& film) {
-    std::vector<float> f(npix_ * 3);
+std::vector<KindTotals> ChainPipeline::flush(std::vector<double>& film, std::vector<double>* even) {
+    const size_t m = npix_ * 3;
+    std::vector<float> f(2 * m);
     dev_.read(film_, f.data(), f.size() * sizeof(float));
     dev_.fill_zero(film_);
-    for (size_t i = 0; i < f.size(); ++i) film[i] += f[i];
+    for (size_t i = 0; i < m; ++i) film[i] += (double)f[i] + (double)f[m + i];
+    if (even)
+        for (size_t i = 0; i < m; ++i) (*even)[i] += f[i];
     KindStats ks[MAX_KINDS];
     dev_.read(stats_, ks, sizeof ks);
     dev_.fill_zero(stats_);

@@ -81,9 +81,9 @@ public:
     // (mutate, evaluate, accept, splat: 2n records). With `times`, each stage
     // is timed by OpenCL profiling events (waits). Same numbers as run().
     void step(int n, float scale, double* times = nullptr);
-    // Adds the device film into `film` (then zeroes it) and returns the batch's
-    // per-kind statistics (then zeroes them).
-    std::vector<KindTotals> flush(std::vector<double>& film);
+    // Adds the device film into `film` (then zeroes it), and the even chains' part of it into `even`
+    // when given (the error estimate's half), and returns the batch's per-kind statistics (then zeroes them).
+    std::vector<KindTotals> flush(std::vector<double>& film, std::vector<double>* even = nullptr);
     unsigned long long rays() const { return rays_; }
     unsigned longest_rejection_run();
     size_t device_bytes() const { return bytes_; }

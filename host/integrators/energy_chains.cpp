@@ -26,6 +26,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "metrics.h"
 #include "resample.h"
 #include "shared/sampling.h"
 
@@ -326,6 +327,25 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     if (!(st.weight_floor >= 0 && st.weight_floor * 3 < 1)) throw InputError("--weight-floor must be in [0, 1/3) here");
     EnergyChainTotals tot(cfg, st);
     unsigned L = 0;
+    // The reference-free estimate: the even generations against the odd (each an independent unbiased
+    // image: fresh seeds, chains that end with it); believed from four generations on.
+    sh.half.assign(npix * 3, 0.0);
+    double half_generations = 0;
+    sh.watch.halves = [&]() -> HalfImages {
+        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
+        double n = 0, nh = 0;
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            n = tot.generations;
+            nh = half_generations;
+            if (ctx.peers || n < 4 || !(nh > 0) || !(n > nh)) return {};
+            f.sum = sh.film;
+            h.sum = sh.half;
+        }
+        f.scale = 1.0 / n;
+        h.scale = 1.0 / nh;
+        return {f.image(), h.image(), n, nh, f.width, f.height};
+    };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         BuildStats bs;
@@ -343,11 +363,16 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
         for (bool first = true;; first = false) {
             if (!first && sh.out_of_time(st)) break;  // at least one generation per device
             auto t0 = std::chrono::steady_clock::now();
-            ec.run(next.fetch_add(1), lens_w, angle_w, gen);
+            const unsigned long long g = next.fetch_add(1);
+            ec.run(g, lens_w, angle_w, gen);
             sh.launched(di, (double)npix + (double)gen.proposed, t0);
             sh.spent += npix + gen.proposed;
             std::lock_guard<std::mutex> lk(sh.mu);
             for (size_t p = 0; p < gen.film.size(); ++p) sh.film[p] += gen.film[p];
+            if (g % 2 == 0) {
+                for (size_t p = 0; p < gen.film.size(); ++p) sh.half[p] += gen.film[p];
+                half_generations += 1;
+            }
             sh.mutations += gen.proposed;
             sh.rays += gen.rays;
             sh.chains_total += (long long)gen.chains;
@@ -365,6 +390,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     film.sum = sh.film;
     film.scale = passes > 0 ? 1.0 / passes : 0.0;
     RenderStats rs = sh.stats(cfg.name, err);
+    sh.watch.finish(rs);
     rs.samples = (unsigned long long)(passes * (double)npix) + sh.mutations;
     rs.uniform_samples = passes * (double)npix;
     std::ostringstream o;
@@ -380,6 +406,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     std::snprintf(buf, sizeof buf, "%s: %.0f generations, %lld chains started (%zu bytes each), longest rejection run %u\n",
                   cfg.name, passes, sh.chains_total, cfg.state_bytes, sh.longest_run);
     rs.extra_text = buf + tot.text();
+    sh.watch.report(rs);
     double sum = 0;
     for (double v : sh.film) sum += v;
     if (err.empty() && passes > 0 && !(sum > 0))

@@ -196,6 +196,27 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
         double cost_paths = 0, cost_primary = 0;
     };
     std::vector<DeviceShare> shares(ctx.devices.size());
+    // The reference-free estimate: every other generation (all devices, in the order they end) against
+    // the rest; each is an independent unbiased image (fresh seeds, chains that end with it), weighed as
+    // in the image. Believed from four generations on.
+    sh.half.assign(npix * 3, 0.0);
+    double half_weight = 0;
+    long long ended = 0;
+    sh.watch.halves = [&]() -> HalfImages {
+        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
+        double n = 0, nh = 0;
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            n = weight_sum;
+            nh = half_weight;
+            if (ctx.peers || ended < 4 || !(nh > 0) || !(n > nh)) return {};
+            f.sum = sh.film;
+            h.sum = sh.half;
+        }
+        f.scale = 1.0 / n;
+        h.scale = 1.0 / nh;
+        return {f.image(), h.image(), n, nh, f.width, f.height};
+    };
     std::vector<std::vector<double>> weight_history;  // device 0's
     std::vector<long long> chains_history;
     std::vector<double> ed_history;
@@ -308,11 +329,14 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
                 double c = (double)nseed0;
                 if (paths && me.paths.count() > 0 && me.primary.count() > 0)
                     c *= me.paths.mean_seconds() / me.primary.mean_seconds();
-                if (paths)
-                    for (size_t i = 0; i < local.size(); ++i) sh.film[i] += c * (double)pg.film[i];
-                else
-                    for (size_t i = 0; i < local.size(); ++i) sh.film[i] += c * local[i];
+                const bool in_half = ended++ % 2 == 0;
+                for (size_t i = 0; i < local.size(); ++i) {
+                    const double v = c * (paths ? (double)pg.film[i] : local[i]);
+                    sh.film[i] += v;
+                    if (in_half) sh.half[i] += v;
+                }
                 weight_sum += c * frac;
+                if (in_half) half_weight += c * frac;
                 seeds_total += paths ? (double)npix : (double)nseed0;
                 me.chains = n;
                 me.seeds_per_generation = nseed0;
@@ -370,6 +394,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     film.sum = sh.film;
     film.scale = weight_sum > 0 ? 1.0 / weight_sum : 0.0;
     RenderStats rs = sh.stats("pmc", err);
+    sh.watch.finish(rs);
     rs.warning = dark;
     rs.uniform_samples = seeds_total;
     std::ostringstream o;
@@ -430,6 +455,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
             w += b2;
         }
     rs.extra_text = buf + kinds_summary(sh.kind_names, sh.kinds) + w + "\n" + ptext;
+    sh.watch.report(rs);
     return rs;
 }
 

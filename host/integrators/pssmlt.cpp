@@ -33,6 +33,7 @@
 #include <random>
 
 #include "chain_render.h"
+#include "metrics.h"
 #include "population.h"
 #include "resample.h"
 
@@ -110,6 +111,23 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         else f.scale = sh.mutations ? (double)npix * current_b() / (double)sh.mutations : 0.0;
     };
     const int ndev = (int)ctx.devices.size();
+    // The reference-free estimate: the even chains against the odd (independent chains, each of the whole
+    // render); believed from four mutations per chain on.
+    sh.half.assign(npix * 3, 0.0);
+    sh.watch.halves = [&]() -> HalfImages {
+        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
+        double n = 0, nh = 0;
+        {
+            std::lock_guard<std::mutex> lk(sh.mu);
+            n = sh.population;
+            nh = sh.half_population;
+            if (ctx.peers || !(nh > 0) || !(n > nh) || sh.mutations < 4ull * (unsigned long long)n) return {};
+            image_of(f);
+            h.sum = sh.half;
+            h.scale = f.scale * n / nh;
+        }
+        return {f.image(), h.image(), n, nh, f.width, f.height};
+    };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
         auto pipeline = sh.open_pipeline(ctx, dev, di);
@@ -265,18 +283,22 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
             set_weights();
             for (int d = 0; d < depths; ++d) mmlt_chains_at[d] += chains_at[d];
         }
-        std::vector<double> local(npix * 3, 0.0);
+        std::vector<double> local(npix * 3, 0.0), local_half(npix * 3, 0.0);
         unsigned long long pending = 0;
         auto last = Clock::now();
         // The device's 32-bit ray counter must not wrap between flushes.
         unsigned long long max_pending = 1500000000ull / (2ull * (st.max_depth + 1));
         std::vector<double> large_f, large_n;
         auto flush = [&] {
-            auto k = cp.flush(local);
+            auto k = cp.flush(local, &local_half);
             if (mmlt) cp.flush_depths(large_f, large_n);
             std::lock_guard<std::mutex> lk(sh.mu);
-            for (size_t i = 0; i < local.size(); ++i) sh.film[i] += local[i];
+            for (size_t i = 0; i < local.size(); ++i) {
+                sh.film[i] += local[i];
+                sh.half[i] += local_half[i];
+            }
             std::fill(local.begin(), local.end(), 0.0);
+            std::fill(local_half.begin(), local_half.end(), 0.0);
             sh.merge_kinds(k);
             sh.mutations += pending;
             if (mmlt) {
@@ -326,6 +348,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     image_of(film);
 
     RenderStats rs = sh.stats(name, err);
+    sh.watch.finish(rs);
     if (err.empty() && !(b > 0))
         rs.warning = name + ": none of " + std::to_string((long long)boot_n) +
                      " bootstrap paths carried light to the camera: the image is black (no light reaches the view, or "
@@ -366,6 +389,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
                   name.c_str(), b, sh.population, sh.bytes_per_chain, (double)sh.mutations / std::max(1, sh.population),
                   sh.longest_run);
     rs.extra_text = buf + depth_text + kinds_summary(sh.kind_names, sh.kinds);
+    sh.watch.report(rs);
     return rs;
 }
 

@@ -191,6 +191,43 @@ std::string RenderStats::json() const {
     return o.str();
 }
 
+double EstimateWatch::take() {
+    if (!halves) return -1;
+    const auto t0 = std::chrono::steady_clock::now();
+    const double e = half_image_rel_mse(halves());
+    cost_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return e;
+}
+
+void EstimateWatch::finish(RenderStats& rs) const {
+    if (!halves) return;
+    rs.halves = halves();
+    rs.est_rel_mse = half_image_rel_mse(rs.halves);
+}
+
+bool EstimateWatch::tick(double t, bool progress) {
+    if (!halves) return false;
+    if (target > 0 && t >= next_check_) {
+        next_check_ = t + std::max(20 * cost_, std::min(1.0, std::max(0.1, t / 10)));
+        const double e = take();
+        if (e >= 0 && e <= target) reached = e;
+    }
+    if (progress && t >= next_shown_) {  // once a second (it reads the whole image)
+        next_shown_ = t + std::max(1.0, 20 * cost_);
+        shown = take();
+    }
+    return reached >= 0;
+}
+
+void EstimateWatch::report(RenderStats& rs) const {
+    if (reached < 0) return;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "stopped at --target-error %g: estimated relMSE %.4g after %.2f s\n", target, reached,
+                  rs.seconds);
+    rs.extra_text += buf;
+    rs.extra_json += ",\n  \"target_error_reached\": true";
+}
+
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -199,10 +236,15 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct SampleShared {
     std::mutex mu;
     Film* film;
-    Film half;                      // every other flush: one of two independent halves (the error estimate)
+    // The error estimate's two half-images: stream 0's samples are also summed in `half`. Each stream has
+    // its own sample indices (its own numbers and Sobol' scrambles), so the halves are independent (two
+    // halves of one scrambled sequence are not: together they are better stratified than either, and
+    // their difference overstated the error 1.4x on the Cornell box).
+    Film half;
     unsigned long long half_samples = 0;  // per-pixel samples in `half`
     unsigned long long flushes = 0;
-    std::atomic<unsigned long long> next_sample{0};
+    unsigned long long next_index[2] = {0, 0};      // under mu: the next sample index of each stream
+    std::atomic<unsigned long long> next_sample{0}; // samples handed out, both streams
     std::atomic<unsigned long long> done_samples{0};  // per-pixel samples merged into the film
     std::atomic<unsigned long long> rays{0};
     std::atomic<unsigned long long> mnee_tries{0}, mnee_found{0};  // pt --mnee: connections tried, found
@@ -242,6 +284,7 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
     std::vector<float> host(npix * 3);
     sh.clock.start();
     unsigned pending = 0;         // samples in the device film not yet merged
+    unsigned stream = 0;          // the half-image they are of (chosen when the film is empty)
     unsigned spp_pass = 1;
     auto last_flush = Clock::now();
     auto flush = [&] {
@@ -253,7 +296,8 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
         dev.fill_zero(rays);
         std::lock_guard<std::mutex> lk(sh.mu);
         sh.film->add(host);
-        if (sh.flushes++ % 2 == 0) {
+        ++sh.flushes;
+        if (stream == 0) {
             sh.half.add(host);
             sh.half_samples += pending;
         }
@@ -280,11 +324,20 @@ void sample_device_loop(RenderContext& ctx, int di, SampleShared& sh, const Samp
         // At least one pass per device, even if its first launch (PoCL compiles
         // the kernel then) used up a short --time.
         if (!first_pass && sh.time_limit > 0 && sh.clock.elapsed() >= sh.time_limit) break;
-        unsigned long long first = sh.next_sample.fetch_add(spp_pass);
-        if (sh.target && first >= sh.target) break;
-        unsigned n = sh.target ? (unsigned)std::min<unsigned long long>(spp_pass, sh.target - first) : spp_pass;
+        unsigned long long given = sh.next_sample.fetch_add(spp_pass);
+        if (sh.target && given >= sh.target) break;
+        unsigned n = sh.target ? (unsigned)std::min<unsigned long long>(spp_pass, sh.target - given) : spp_pass;
+        unsigned long long first;
+        {
+            // A film that is empty starts the stream with fewer samples so far: the flushes alternate
+            // between the halves on one device and keep them level over several.
+            std::lock_guard<std::mutex> lk(sh.mu);
+            if (!pending) stream = sh.next_index[0] <= sh.next_index[1] ? 0 : 1;
+            first = sh.next_index[stream];
+            sh.next_index[stream] += n;
+        }
         auto t0 = Clock::now();
-        pass.run((unsigned)first, n);
+        pass.run((unsigned)first, n, stream);
         dev.finish();
         double dt = since(t0);
         dt += throttle_device(di, dt);
@@ -341,48 +394,32 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     // The reference-free estimate (half_image_rel_mse): the flushes alternate between two halves;
     // four flushes at least (two per half) before it is believed. One process only (MPI ranks hold parts).
     // The sums are copied under the lock and the estimate computed outside it (the devices take the lock
-    // after every pass); its cost sets how often it is taken (at most 5% of the monitor's time).
-    double estimate_cost = 0;
-    auto estimate = [&]() -> double {
-        const auto t0 = Clock::now();
+    // after every pass).
+    EstimateWatch watch;
+    watch.target = st.target_error;
+    watch.halves = [&]() -> HalfImages {
         Film f, h;
         unsigned long long n = 0, nh = 0;
         {
             std::lock_guard<std::mutex> lk(sh.mu);
             n = sh.done_samples.load();
-            if (sh.flushes < 4 || ctx.peers || !n) return -1;
+            if (sh.flushes < 4 || ctx.peers || !n) return {};
             f = film;
             h = sh.half;
             nh = sh.half_samples;
         }
         f.scale = 1.0 / (double)n;
         h.scale = nh ? 1.0 / (double)nh : 0.0;
-        const double e = half_image_rel_mse(f.image(), (double)n, h.image(), (double)nh, f.width, f.height);
-        estimate_cost = since(t0);
-        return std::isfinite(e) ? e : -1;  // a non-finite pixel: no estimate
+        return {f.image(), h.image(), (double)n, (double)nh, f.width, f.height};
     };
-    if (ctx.log) ctx.log->set_estimate(estimate);
-    double next_check = 0.1, reached = -1, shown = -1, next_shown = 1.0;
+    if (ctx.log) ctx.log->set_estimate([&] { return watch.take(); });
     while (running.load() > 0) {
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
-        if (st.target_error > 0 && sh.clock.elapsed() >= next_check) {
-            // every tenth of the time so far (0.1 s to 1 s): the estimate falls as 1/t, so it stops within
-            // about 10% of the target
-            next_check = sh.clock.elapsed() + std::max(20 * estimate_cost, std::min(1.0, std::max(0.1, sh.clock.elapsed() / 10)));
-            const double e = estimate();
-            if (e >= 0 && e <= st.target_error) {
-                reached = e;
-                sh.stop = true;
-            }
-        }
+        if (watch.tick(sh.clock.elapsed(), (bool)ctx.progress)) sh.stop = true;
         if (ctx.progress) {
             double f = sh.target ? (double)sh.done_samples / sh.target
                                  : (sh.time_limit > 0 ? sh.clock.elapsed() / sh.time_limit : -1.0);
-            if (sh.clock.elapsed() >= next_shown) {  // the estimate once a second (it reads the whole image)
-                next_shown = sh.clock.elapsed() + std::max(1.0, 20 * estimate_cost);
-                shown = estimate();
-            }
-            ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples", shown);
+            ctx.progress(f, sh.clock.elapsed(), (double)sh.done_samples.load() * npix, "samples", watch.shown);
         }
         if (ctx.log) ctx.log->tick(sh.clock.elapsed(), sh.done_samples.load() * npix, snapshot);
         if (ctx.saver && sh.done_samples.load() > 0) ctx.saver->tick(sh.clock.elapsed(), snapshot);
@@ -397,7 +434,7 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
     rs.seconds = sh.clock.elapsed();
     rs.samples = sh.done_samples.load() * (unsigned long long)ctx.scene.camera.width * ctx.scene.camera.height;
     rs.uniform_samples = (double)rs.samples;
-    rs.est_rel_mse = estimate();
+    watch.finish(rs);
     if (ctx.log) ctx.log->set_estimate(nullptr);  // it refers to this function's state
     rs.rays = sh.rays.load();
     rs.build_seconds = sh.build_seconds;
@@ -418,14 +455,8 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
                       tries ? 100.0 * (double)found / (double)tries : 0.0);
         rs.extra_text += buf;
     }
-    if (reached >= 0) {
-        char buf[160];
-        std::snprintf(buf, sizeof buf, "stopped at --target-error %g: estimated relMSE %.4g after %.2f s\n", st.target_error,
-                      reached, rs.seconds);
-        rs.extra_text += buf;
-        o << ",\n  \"target_error_reached\": true";
-    }
     rs.extra_json = o.str();
+    watch.report(rs);
     return rs;
 }
 
@@ -455,12 +486,13 @@ RenderStats render_pt(RenderContext& ctx, Film& film) {
         size_t npix = (size_t)ctx.scene.camera.width * ctx.scene.camera.height;
         SamplePass p;
         p.run = [&dev, &gs, &film_buf, &rays, k, npix, seed = ctx.settings.seed,
-                 mode = sampler_mode(ctx.settings.sampler)](unsigned first, unsigned n) {
+                 mode = sampler_mode(ctx.settings.sampler)](unsigned first, unsigned n, unsigned stream) {
             cl_uint i = gs.bind(k, 0);
             set_arg(k, i++, film_buf);
             set_arg(k, i++, rays);
             set_arg(k, i++, (cl_uint)seed);
             set_arg(k, i++, (cl_int)mode);
+            set_arg(k, i++, (cl_uint)stream);
             set_arg(k, i++, (cl_uint)first);
             set_arg(k, i++, (cl_uint)n);
             dev.run(k, npix);
@@ -507,6 +539,9 @@ static RenderStats render_hybrid(RenderContext& ctx, Film& film) {
     film.scale = 1.0;
     film.filter = FilterSpec();  // the parts' images are final: no second border normalisation
     RenderStats rs = rb;
+    // The parts are independent: their variances add (the estimate of each from its own halves).
+    rs.halves = HalfImages();
+    rs.est_rel_mse = summed_half_image_rel_mse(ra.halves, rb.samples > 0 ? rb.halves : HalfImages());
     rs.seconds = ra.seconds + rb.seconds;
     rs.rays = ra.rays + rb.rays;
     rs.uniform_samples = ra.uniform_samples + rb.uniform_samples;

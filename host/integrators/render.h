@@ -11,6 +11,7 @@
 #include "device.h"
 #include "film.h"
 #include "image_saver.h"
+#include "metrics.h"
 #include "scene.h"
 #include "settings.h"
 
@@ -48,7 +49,8 @@ struct RenderStats {
     // rests on: pt's samples, pssmlt's bootstrap and large-step proposals
     // (b), pmc's seeds. Its error behaves like a path tracer's at this count.
     double uniform_samples = 0;
-    double est_rel_mse = -1;          // pt, bdpt: relMSE estimated from two half-images (-1: none)
+    double est_rel_mse = -1;          // relMSE estimated from two half-images (EstimateWatch; -1: none)
+    HalfImages halves;                // what it was estimated from (mmlt --hybrid and auto combine them)
     bool interrupted = false;
     std::string error;                // set if a device failed mid-render
     std::string warning;              // a finished render a person should know about (no light reached the view)
@@ -111,13 +113,37 @@ struct RenderContext {
     ImageSaver* saver = nullptr;   // --save-every, one process (under MPI the cluster saves the merged image)
 };
 
+// The reference-free relMSE estimate while a render runs (issue 25 item 4; every integrator):
+// `halves` gives the integrator's two independent half-images (none yet, or under MPI, where each
+// rank holds a part). tick(), every ~50 ms on the monitor thread, takes it
+// for the progress line once a second and, with --target-error, every tenth of the time so far
+// (0.1 s to 1 s: the estimate falls as 1/t, so a render stops within ~10% of the target), never
+// more than 5% of the monitor's time by its measured cost; true once it reached the target.
+struct EstimateWatch {
+    std::function<HalfImages()> halves;  // the integrator's current halves (empty: none yet)
+    double target = 0;       // --target-error (0: none)
+    double reached = -1;     // the estimate that met the target
+    double shown = -1;       // the latest for the progress line
+    double take();           // the estimate now, timed (-1: none)
+    void finish(RenderStats& rs) const;  // the final halves and estimate into rs
+    bool tick(double elapsed, bool progress);
+    // Adds the summary's line and --stats' member when the target stopped the render (after the
+    // integrator's own extra_text and extra_json are set).
+    void report(RenderStats& rs) const;
+
+private:
+    double cost_ = 0, next_check_ = 0.1, next_shown_ = 1.0;
+};
+
 // An integrator of independent samples per pixel (pt, bdpt): its program and
 // how it launches n samples per pixel starting at sample index `first` into
 // the device film (W x H x 3 floats, normalised by samples per pixel) and
 // ray counter. The loop around it (render_samples) is shared.
 struct GpuScene;
 struct SamplePass {
-    std::function<void(unsigned first, unsigned n)> run;
+    // Samples first .. first + n - 1 of stream `stream` (0 or 1: the two half-images, each its own
+    // independent numbers and Sobol' scrambles).
+    std::function<void(unsigned first, unsigned n, unsigned stream)> run;
     size_t scratch_bytes = 0;          // device memory beyond the scene and the film
 };
 struct SampleIntegrator {

@@ -4,11 +4,11 @@
  * first_pixel + id connecting to it.
  * reads: scene; writes: film (light tracing splats anywhere, atomically; the
  * camera estimates summed per work item under the box filter, else splatted
- * one by one), lverts (scratch), ray_count. */
+ * one by one), lverts (scratch), ray_count. Samples are of stream `stream` (pt.cl). */
 #include "bdpt.h"
 
 __kernel void bdpt(SCENE_PARAMS, __global float* film, __global LightVertex* lverts, __global uint* ray_count,
-                   uint seed, int sampler, uint first_pixel, uint count, uint first_sample, uint spp) {
+                   uint seed, int sampler, uint stream, uint first_pixel, uint count, uint first_sample, uint spp) {
     uint id = get_global_id(0);
     if (id >= count) return;
     Scene s = make_scene(SCENE_ARGS);
@@ -20,7 +20,7 @@ __kernel void bdpt(SCENE_PARAMS, __global float* film, __global LightVertex* lve
     float3 sum = (float3)(0.0f);
     __global LightVertex* lv = lverts + (size_t)id * (size_t)max(1, info->max_depth);
     for (uint k = 0; k < spp; ++k) {
-        Sampler smp = sampler_pixel(seed, 0x62647074u, pix, first_sample + k, sampler);
+        Sampler smp = sampler_pixel(seed, 0x62647074u + stream, pix, first_sample + k, sampler);
         int nl = bd_light_walk(&s, &smp, lv, film, rays);
         float fx = px + sampler_get(&smp, 0), fy = py + sampler_get(&smp, 1);
         float3 c = bd_camera_walk(&s, &smp, fx, fy, lv, nl, rays);

@@ -2,7 +2,9 @@
  * which runs the four stages back to back for `steps` mutations in one launch
  * (the same stage functions; it saves three launches and the records buffer
  * per step, which dominate on CPU devices with small populations).
- * chain_steps reads: scene, params, rows, chains; writes: rows, chains, film, stats, ray_count. */
+ * chain_steps reads: scene, params, rows, chains; writes: rows, chains, film, stats, ray_count.
+ * The film is two images, the even chains' and the odd chains' (FILM_HALF: the host's error estimate
+ * from two independent halves). */
 #include "seed.cl"
 #include "mutate.cl"
 #include "evaluate.cl"
@@ -38,6 +40,7 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
         Scene s = make_scene(SCENE_ARGS);
         ChainRows rows = ROWS_ARGS;
         ChainState st = chains[i];
+        __global float* my_film = film + FILM_HALF(info, i);  /* this chain's half */
         float sc = scale;
 #ifdef MMLT
         sc *= depth_weight[st.depth];
@@ -60,8 +63,8 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
 #endif
             SplatRecord rp, rc;
             accept_chain(params, &st, &p, rows, (uint)i, &rp, &rc, &ls);
-            splat_record(film, info, &rp, sc);
-            splat_record(film, info, &rc, sc);
+            splat_record(my_film, info, &rp, sc);
+            splat_record(my_film, info, &rc, sc);
         }
         chains[i] = st;
     }

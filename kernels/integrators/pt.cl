@@ -1,11 +1,13 @@
-/* pt.cl: one path-tracing pass, one work item per pixel (sampler: SAMPLER_PT or SAMPLER_SOBOL).
+/* pt.cl: one path-tracing pass, one work item per pixel (sampler: SAMPLER_PT or SAMPLER_SOBOL);
+ * samples first_sample .. + spp - 1 of stream `stream` (the host's two half-images: independent
+ * numbers and independent Sobol' scrambles, so the halves are independent estimates).
  * reads: scene buffers; writes: film (adds spp filtered samples per pixel), ray_count (rays cast;
  * with PT_MNEE also [1] MNEE connections tried, [2] found). */
 #include "path.h"
 #include "film.h"
 
 __kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, uint seed, int sampler,
-                 uint first_sample, uint spp) {
+                 uint stream, uint first_sample, uint spp) {
     int pix = get_global_id(0);
     Scene s = make_scene(SCENE_ARGS);
     int w = info->camera.width, h = info->camera.height;
@@ -14,7 +16,7 @@ __kernel void pt(SCENE_PARAMS, __global float* film, __global uint* ray_count, u
     float3 sum = (float3)(0.0f);
     uint rays[3] = {0u, 0u, 0u};  /* trace_path's counters (path.h) */
     for (uint k = 0; k < spp; ++k) {
-        Sampler smp = sampler_pixel(seed, 0u, (uint)pix, first_sample + k, sampler);
+        Sampler smp = sampler_pixel(seed, stream, (uint)pix, first_sample + k, sampler);
         float fx = (float)px + sampler_get(&smp, 0), fy = (float)py + sampler_get(&smp, 1);
         float3 c = trace_path(&s, &smp, fx, fy, rays);
         if (!(c.x >= 0.0f && c.y >= 0.0f && c.z >= 0.0f) || !isfinite(c.x + c.y + c.z)) continue;
