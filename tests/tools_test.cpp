@@ -11,6 +11,7 @@
 #include <OpenImageIO/imageio.h>
 #include <cmath>
 #include <random>
+#include <regex>
 
 #include "common.h"
 #include "error_image.h"
@@ -289,6 +290,63 @@ TEST(ErrorEstimate, TargetErrorStopsNearTheTarget) {
                                         &rc);
     EXPECT_EQ(WEXITSTATUS(rc), 2) << out;
     EXPECT_NE(out.find("--target-error"), std::string::npos) << out;
+}
+
+// --integrator auto: the candidates follow the scene (mmlt --hybrid only with
+// delta scattering); each pilot is listed with its estimate, and the winner
+// is the one with the smallest estimated relMSE x seconds; the image it
+// renders is the scene's (mean luminance within 3% of the committed 48x48
+// reference at depth 8: the pilots' and winner's noise at this size is below
+// 1%). Refusals: without --time, with --spp or --target-error.
+TEST(Auto, PilotsRankByEstimatedCostAndTheWinnerRenders) {
+    auto cornell = mlt_test::load(mlt_test::scene_path("cornell.gltf"), 48, 48);
+    auto caustic = mlt_test::load(mlt_test::scene_path("caustic.gltf"), 48, 48);
+    EXPECT_FALSE(scene_has_delta(cornell.scene));
+    EXPECT_TRUE(scene_has_delta(caustic.scene));
+    std::vector<AutoCandidate> a = auto_candidates(cornell.scene, 30), b = auto_candidates(caustic.scene, 30);
+    ASSERT_EQ(a.size(), 4u);
+    ASSERT_EQ(b.size(), 5u);
+    EXPECT_EQ(b.back().integrator, "mmlt");
+    EXPECT_EQ(b.back().hybrid, 0.5);
+    double pilots = 0;
+    for (const auto& c : a) pilots += c.pilot_seconds;
+    EXPECT_LT(pilots, 0.2 * 30) << "the pilots take a fifth of a 30 s render at most";
+
+    RenderSettings st;
+    st.integrator = "auto";
+    st.max_depth = 8;
+    st.time_limit = 8;
+    RenderStats rs;
+    auto img = mlt_test::render_image(cornell, st, &rs);
+    std::printf("%s\n%s\n", rs.extra_text.substr(0, rs.extra_text.find('\n')).c_str(), rs.extra_json.c_str());
+    const std::string& j = rs.extra_json;
+    std::regex pilot("\\{\"integrator\": \"([a-z .0-9-]+)\", \"seconds\": [0-9.e+-]+, \"estimated_rel_mse\": [0-9.e+-]+, "
+                     "\"cost\": ([0-9.e+-]+)\\}");
+    std::string best;
+    double best_cost = INFINITY;
+    int n = 0;
+    for (auto it = std::sregex_iterator(j.begin(), j.end(), pilot); it != std::sregex_iterator(); ++it, ++n) {
+        const double cost = std::stod((*it)[2]);
+        if (cost >= 0 && cost < best_cost) {
+            best_cost = cost;
+            best = (*it)[1];
+        }
+    }
+    EXPECT_EQ(n, 4) << j;
+    ASSERT_FALSE(best.empty()) << "no pilot gave an estimate: " << j;
+    EXPECT_NE(j.find("\"chosen\": \"" + best + "\""), std::string::npos) << j;
+    EXPECT_EQ(rs.integrator, best);
+    int w = 0, h = 0;
+    auto ref = read_image(std::string(MLT_SOURCE_DIR) + "/tests/data/ref_cornell_48.exr", &w, &h);
+    EXPECT_NEAR(mlt_test::mean_luminance(img) / mlt_test::mean_luminance(ref), 1.0, 0.03);
+
+    const std::string scene = mlt_test::scene_path("cornell.gltf") + " --integrator auto --quiet -o " + mlt_test::tmp_path("auto.exr");
+    for (const char* extra : {"", " --time 5 --spp 4", " --time 5 --target-error 0.01"}) {
+        int rc = 0;
+        std::string out = mlt_test::run_mlt("render " + scene + extra, &rc);
+        EXPECT_EQ(WEXITSTATUS(rc), 2) << extra << ": " << out;
+        EXPECT_EQ(mlt_test::error_lines(out), 1) << out;
+    }
 }
 
 // bdpt makes references too (independent samples); a chain integrator does not.

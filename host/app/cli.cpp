@@ -71,7 +71,9 @@ static const char* kUsage =
     "                        mmlt (multiplexed MLT over bidirectional paths), pmc (PMC-ERPT), erpt (ERPT in\n"
     "                        path space: lens perturbations of pt seeds, Cline 2005) or mlt (Veach's MLT: whole\n"
     "                        paths under bidirectional mutations, lens, caustic and multi-chain perturbations; area\n"
-    "                        and point lights) [pt]\n"
+    "                        and point lights), or auto (short pilots of pt, bdpt, erpt, mlt and, with smooth glass\n"
+    "                        or mirrors, mmlt --hybrid 0.5, ranked by estimated relMSE x seconds; the winner gets the\n"
+    "                        rest of --time, which auto needs) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --target-error E      stop when the relMSE estimated from two independent half-images (no reference) reaches E;\n"
@@ -398,10 +400,16 @@ static void check_applies(const RenderSettings& st, const std::vector<std::strin
 
 // What a bad value or name looks like from the command line alone, before the scene loads.
 static void check_command_line(const RenderSettings& st, const std::vector<std::string>& given) {
-    static const std::vector<std::string> integrators = {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"};
+    static const std::vector<std::string> integrators = {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt", "auto"};
     if (std::find(integrators.begin(), integrators.end(), st.integrator) == integrators.end())
-        usage_error("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt" +
+        usage_error("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt, mlt or auto" +
                     nearest(st.integrator, integrators));
+    if (st.integrator == "auto") {
+        if (!(st.time_limit > 0)) usage_error("--integrator auto needs --time S (its pilots and the winner share it)");
+        for (const char* o : {"--spp", "--target-error"})
+            if (std::find(given.begin(), given.end(), o) != given.end())
+                usage_error(std::string(o) + " does not apply to --integrator auto (it shares --time between pilots and the winner)");
+    }
     check_applies(st, given);
     // Names and output paths, each checked by the code that will use them (InputError: what is wrong).
     try {
@@ -788,6 +796,8 @@ static int cmd_render(RenderSettings st) {
     const RenderSettings asked = st;  // the outputs record the command line's settings, not this rank's share
     if (cluster.active() && st.target_error > 0)
         usage_error("--target-error needs one process: under MPI each rank holds part of the image (no estimate)");
+    if (cluster.active() && st.integrator == "auto")
+        usage_error("--integrator auto needs one process: under MPI each rank holds part of the image (no estimate to rank by)");
     cluster.split(st);
     Prepared p = prepare(st);
     const Scene& scene = p.scene;

@@ -328,7 +328,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     EnergyChainTotals tot(cfg, st);
     unsigned L = 0;
     // The reference-free estimate: the even generations against the odd (each an independent unbiased
-    // image: fresh seeds, chains that end with it); believed from four generations on.
+    // image: fresh seeds, chains that end with it), from one generation in each.
     sh.half.assign(npix * 3, 0.0);
     double half_generations = 0;
     sh.watch.halves = [&]() -> HalfImages {
@@ -338,7 +338,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
             std::lock_guard<std::mutex> lk(sh.mu);
             n = tot.generations;
             nh = half_generations;
-            if (ctx.peers || n < 4 || !(nh > 0) || !(n > nh)) return {};
+            if (ctx.peers || n < 2 || !(nh > 0) || !(n > nh)) return {};
             f.sum = sh.film;
             h.sum = sh.half;
         }

@@ -198,7 +198,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     std::vector<DeviceShare> shares(ctx.devices.size());
     // The reference-free estimate: every other generation (all devices, in the order they end) against
     // the rest; each is an independent unbiased image (fresh seeds, chains that end with it), weighed as
-    // in the image. Believed from four generations on.
+    // in the image. From one generation in each.
     sh.half.assign(npix * 3, 0.0);
     double half_weight = 0;
     long long ended = 0;
@@ -209,7 +209,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
             std::lock_guard<std::mutex> lk(sh.mu);
             n = weight_sum;
             nh = half_weight;
-            if (ctx.peers || ended < 4 || !(nh > 0) || !(n > nh)) return {};
+            if (ctx.peers || ended < 2 || !(nh > 0) || !(n > nh)) return {};
             f.sum = sh.film;
             h.sum = sh.half;
         }

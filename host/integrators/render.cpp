@@ -565,9 +565,121 @@ static RenderStats render_hybrid(RenderContext& ctx, Film& film) {
     return rs;
 }
 
+bool scene_has_delta(const Scene& s) {
+    for (const auto& m : s.materials)
+        if (m.flags & MATF_DELTA) return true;
+    return false;
+}
+
+std::vector<AutoCandidate> auto_candidates(const Scene& s, double seconds) {
+    // The pilots render a quarter of the pixels (render_auto). pt and bdpt give an estimate after four
+    // flushes; the chains need a generation in each half (erpt, mlt) or four mutations per chain, and
+    // their start-up (seeds, bootstrap) weighs on a short run. At full 256x256 bdpt's four flushes took
+    // 1.2 s on the caustic and an mlt generation about 1 s (2.9 s for two at a 2 s limit).
+    const double quick = std::max(0.4, 0.01 * seconds), slow = std::max(0.8, 0.02 * seconds);
+    std::vector<AutoCandidate> c = {{"pt", 0, quick}, {"bdpt", 0, quick}, {"erpt", 0, slow}, {"mlt", 0, slow}};
+    if (scene_has_delta(s)) c.push_back({"mmlt", 0.5, slow});
+    return c;
+}
+
+// --integrator auto: each candidate renders a pilot of its seconds at half the width and height (a
+// quarter of the time for the same samples per pixel: full-size pilots took 9.9 of a 30 s render on the
+// caustic); the one with the smallest estimated relMSE x seconds (EstimateWatch's estimate; the product
+// stays about constant as relMSE falls as 1/t) renders the rest of --time at full size. A candidate
+// without an estimate at the end of its pilot (no light found yet, too few generations) ranks last.
+static RenderStats render_auto(RenderContext& ctx, Film& film) {
+    const RenderSettings& st = ctx.settings;
+    if (!(st.time_limit > 0)) throw InputError("--integrator auto needs --time S (its pilots and the winner share it)");
+    const auto t0 = Clock::now();
+    const std::vector<AutoCandidate> cands = auto_candidates(ctx.scene, st.time_limit);
+    auto settings_of = [&](const AutoCandidate& c, double seconds) {
+        RenderSettings s = st;
+        s.integrator = c.integrator;
+        s.hybrid = c.hybrid;
+        s.time_limit = seconds;
+        return s;
+    };
+    auto label = [](const AutoCandidate& c) {
+        return c.hybrid > 0 ? c.integrator + " --hybrid " + std::to_string(c.hybrid).substr(0, 3) : c.integrator;
+    };
+    Scene small = ctx.scene;  // the pilots' camera
+    const int pw = film.width >= 64 ? film.width / 2 : film.width, ph = film.height >= 64 ? film.height / 2 : film.height;
+    set_camera_resolution(small.camera, pw, ph);
+    std::ostringstream json, text;
+    json << "  \"auto\": {\"pilot_width\": " << pw << ", \"pilot_height\": " << ph << ", \"pilots\": [";
+    text << "auto: pilots (estimated relMSE x seconds):";
+    size_t best = 0;
+    double best_cost = INFINITY, pilot_seconds = 0;
+    std::vector<float> best_image;  // the best pilot's, for a Ctrl-C before the winner starts
+    RenderStats best_stats;
+    for (size_t k = 0; k < cands.size() && !interrupt_flag().load(); ++k) {
+        const RenderSettings s = settings_of(cands[k], cands[k].pilot_seconds);
+        RenderContext cc{small, ctx.bvh, s, ctx.devices, ctx.progress};
+        Film f(pw, ph, film.filter);
+        RenderStats r = render(cc, f);
+        if (!r.error.empty()) {  // a device failed: stop there, with a black image
+            r.error = "auto: the pilot of " + label(cands[k]) + ": " + r.error;
+            film.sum.assign((size_t)film.width * film.height * 3, 0.0);
+            return r;
+        }
+        pilot_seconds += r.seconds;
+        const double cost = r.est_rel_mse >= 0 ? r.est_rel_mse * r.seconds : INFINITY;
+        json << (k ? ", " : "") << "{\"integrator\": \"" << label(cands[k]) << "\", \"seconds\": " << r.seconds
+             << ", \"estimated_rel_mse\": " << r.est_rel_mse << ", \"cost\": " << (std::isfinite(cost) ? cost : -1) << "}";
+        char buf[160];
+        if (std::isfinite(cost)) std::snprintf(buf, sizeof buf, " %s %.3g x %.2f s = %.3g;", label(cands[k]).c_str(), r.est_rel_mse, r.seconds, cost);
+        else std::snprintf(buf, sizeof buf, " %s no estimate after %.2f s;", label(cands[k]).c_str(), r.seconds);
+        text << buf;
+        if (cost < best_cost || k == 0) {
+            best = k;
+            best_cost = cost;
+            best_image = f.image();
+            best_stats = r;
+        }
+    }
+    const AutoCandidate& w = cands[best];
+    const double left = st.time_limit - since(t0);
+    RenderStats rs;
+    const bool run_winner = !interrupt_flag().load();
+    if (run_winner) {
+        // at least a tenth of --time for the winner, even if the pilots' program builds took longer
+        const RenderSettings s = settings_of(w, std::max(left, 0.1 * st.time_limit));
+        RenderContext cm{ctx.scene, ctx.bvh, s, ctx.devices, ctx.progress};
+        cm.saver = ctx.saver;
+        rs = render(cm, film);
+    } else {  // Ctrl-C during the pilots: the best pilot's image so far, each of its pixels over 2x2
+        film.sum.assign((size_t)film.width * film.height * 3, 0.0);
+        for (int y = 0; y < film.height && !best_image.empty(); ++y)
+            for (int x = 0; x < film.width; ++x)
+                for (int c = 0; c < 3; ++c)
+                    film.sum[3 * ((size_t)y * film.width + x) + c] =
+                        best_image[3 * ((size_t)(y * ph / film.height) * pw + (size_t)(x * pw / film.width)) + c];
+        film.scale = 1.0;
+        film.filter = FilterSpec();
+        rs = best_stats;
+        rs.interrupted = true;
+    }
+    json << "], \"chosen\": \"" << label(w) << "\", \"pilot_seconds\": " << pilot_seconds << ", \"seconds_left\": "
+         << std::max(0.0, left) << "}";
+    char buf[160];
+    if (run_winner)
+        std::snprintf(buf, sizeof buf, " chosen %s for the remaining %.2f s (pilots at %dx%d)\n", label(w).c_str(),
+                      std::max(left, 0.1 * st.time_limit), pw, ph);
+    else
+        std::snprintf(buf, sizeof buf, " interrupted: the image is %s's pilot at %dx%d, each pixel doubled\n",
+                      label(w).c_str(), pw, ph);
+    text << buf;
+    rs.extra_json += (rs.extra_json.empty() ? "" : ",\n") + json.str();
+    rs.extra_text = text.str() + rs.extra_text;
+    rs.integrator = w.integrator;  // the summary's figures are the winner's; --stats' "auto" has the pilots
+    if (ctx.log) ctx.log->tick(since(t0), rs.samples, [&] { return film.image(); }, true);
+    return rs;
+}
+
 RenderStats render(RenderContext& ctx, Film& film) {
     const std::string& i = ctx.settings.integrator;
     film.filter = make_filter(ctx.settings.filter);
+    if (i == "auto") return render_auto(ctx, film);
     if (i == "mmlt" && ctx.settings.hybrid > 0) return render_hybrid(ctx, film);
     if (i == "pt") return render_pt(ctx, film);
     if (i == "pssmlt" || i == "mmlt") return render_pssmlt(ctx, film);  // MMLT runs on the PSSMLT chains (pssmlt.cpp)
@@ -575,7 +687,7 @@ RenderStats render(RenderContext& ctx, Film& film) {
     if (i == "erpt") return render_erpt(ctx, film);
     if (i == "mlt") return render_mlt(ctx, film);
     if (i == "bdpt") return render_bdpt(ctx, film);
-    throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt or mlt");
+    throw InputError("--integrator '" + i + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt, mlt or auto");
 }
 
 }  // namespace mlt

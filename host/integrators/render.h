@@ -162,6 +162,16 @@ RenderStats render_pt(RenderContext& ctx, Film& film);
 bool mnee_blocked_by_alpha(const Scene& s, bool asked);  // MNEE cannot run here (alpha blending); said on stderr if asked
 RenderStats render_bdpt(RenderContext& ctx, Film& film);
 
+// --integrator auto's candidates for a scene and a --time: pt, bdpt, erpt, mlt, and mmlt --hybrid 0.5
+// where the scene has delta scattering (smooth glass, mirrors); each with its pilot's seconds.
+struct AutoCandidate {
+    std::string integrator;
+    double hybrid = 0;
+    double pilot_seconds = 0;
+};
+std::vector<AutoCandidate> auto_candidates(const Scene& s, double seconds);
+bool scene_has_delta(const Scene& s);
+
 // Renders with settings.integrator; dispatches to the integrators.
 RenderStats render(RenderContext& ctx, Film& film);
 
