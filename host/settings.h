@@ -22,7 +22,7 @@ struct RenderSettings {
     std::string features;              // "" (from the scene) or "generic"
     int spp = 0;                       // samples per pixel (0: time or default)
     double time_limit = 0;             // seconds (0: none)
-    double target_error = 0;           // pt, bdpt: stop when the estimated relMSE reaches it (0: none)
+    double target_error = 0;           // stop when the estimated relMSE reaches it (0: none; not mmlt --hybrid)
     int max_depth = 64;                // bounces (docs/design.md: the door needs 32+)
     int rr_depth = 3;                  // Russian roulette from this bounce on
     std::string sampler;               // pt, bdpt: "sobol" (default when empty) or "independent"

@@ -283,8 +283,16 @@ TEST(ErrorEstimate, TargetErrorStopsNearTheTarget) {
         EXPECT_LT(truth, 1.5 * target) << integ;
         EXPECT_GT(truth, target / 3) << integ;
     }
+    // Without --time or --spp the target alone stops a chain integrator (the chains' default budget of
+    // 16 path evaluations per pixel applies only when no stop is given).
     int rc = 0;
     std::string out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") +
+                                            " --integrator erpt --width 32 --height 32 --max-depth 8 --target-error 0.01 -o " +
+                                            mlt_test::tmp_path("target_erpt.exr"),
+                                        &rc);
+    EXPECT_EQ(rc, 0) << out;
+    EXPECT_NE(out.find("stopped at --target-error"), std::string::npos) << out;
+    out = mlt_test::run_mlt("render " + mlt_test::scene_path("cornell.gltf") +
                                             " --integrator mmlt --hybrid 0.5 --target-error 0.01 --quiet -o " +
                                             mlt_test::tmp_path("target_hybrid.exr"),
                                         &rc);

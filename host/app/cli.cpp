@@ -73,7 +73,7 @@ static const char* kUsage =
     "                        paths under bidirectional mutations, lens, caustic and multi-chain perturbations; area\n"
     "                        and point lights), or auto (short pilots of pt, bdpt, erpt, mlt and, with smooth glass\n"
     "                        or mirrors, mmlt --hybrid 0.5, ranked by estimated relMSE x seconds; the winner gets the\n"
-    "                        rest of --time, which auto needs) [pt]\n"
+    "                        rest of --time, which auto needs, 4 s at least) [pt]\n"
     "  --spp N               path evaluations per pixel (samples, or bootstrap/seed paths + mutations) [16 unless --time]\n"
     "  --time S              stop after S seconds of rendering (the image so far is written)\n"
     "  --target-error E      stop when the relMSE estimated from two independent half-images (no reference) reaches E;\n"
@@ -405,7 +405,8 @@ static void check_command_line(const RenderSettings& st, const std::vector<std::
         usage_error("--integrator '" + st.integrator + "': expected pt, bdpt, pssmlt, mmlt, pmc, erpt, mlt or auto" +
                     nearest(st.integrator, integrators));
     if (st.integrator == "auto") {
-        if (!(st.time_limit > 0)) usage_error("--integrator auto needs --time S (its pilots and the winner share it)");
+        if (!(st.time_limit >= kAutoMinSeconds))
+            usage_error("--integrator auto needs --time of at least 4 s (its pilots and the winner share it)");
         for (const char* o : {"--spp", "--target-error"})
             if (std::find(given.begin(), given.end(), o) != given.end())
                 usage_error(std::string(o) + " does not apply to --integrator auto (it shares --time between pilots and the winner)");

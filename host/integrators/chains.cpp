@@ -159,8 +159,8 @@ ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh
     if (st.integrator == "mmlt") {
         mmlt_ = true;
         depths_ = std::max(0, st.max_depth) + 1;
-        std::vector<float> ones(depths_, 1.0f);
-        depth_weight_ = dev.alloc(depths_ * sizeof(float), ones.data(), "MMLT depth weights");
+        std::vector<float> ones(2 * depths_, 1.0f);  // [half][depth] (chains.cl)
+        depth_weight_ = dev.alloc(ones.size() * sizeof(float), ones.data(), "MMLT depth weights");
         depth_f_ = dev.alloc(depths_ * sizeof(float), nullptr, "MMLT depth sums");
         depth_n_ = dev.alloc(depths_ * sizeof(cl_uint), nullptr, "MMLT depth counts");
         dev.fill_zero(depth_f_);
@@ -169,7 +169,7 @@ ChainPipeline::ChainPipeline(Device& dev, const Scene& scene, const FlatBvh& bvh
 }
 
 void ChainPipeline::set_depth_weights(const std::vector<float>& w) {
-    MLT_CHECK(mmlt_ && (int)w.size() == depths_, "depth weights");
+    MLT_CHECK(mmlt_ && (int)w.size() == 2 * depths_, "depth weights");
     dev_.write(depth_weight_, w.data(), w.size() * sizeof(float));
 }
 
@@ -305,6 +305,7 @@ void ChainPipeline::run(int n, int steps, float scale) {
         set_local_arg(k, i++, (size_t)nloc * sizeof(float));
         set_local_arg(k, i++, (size_t)nloc * sizeof(cl_uint));
         set_arg(k, i++, (cl_int)nloc);
+        set_arg(k, i++, (cl_int)depths_);
     }
     dev_.run(k, n);
 }

@@ -93,7 +93,7 @@ public:
 
     // MMLT (st.integrator == "mmlt"): the program is built with -DMMLT, rows
     // hold bidirectional samples (bd_dims), seed sample j has depth
-    // j mod (max depth + 1), and chains of depth d splat with weight[d].
+    // j mod (max depth + 1), and chain i of depth d splats with weight[(i & 1) * depths + d].
     bool mmlt() const { return mmlt_; }
     int depths() const { return depths_; }
     void set_depth_weights(const std::vector<float>& w);

@@ -322,7 +322,7 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
     // --spp counts path evaluations per pixel, seeds and perturbations alike (as pmc's).
-    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
+    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 || st.target_error > 0 ? 0ull : 16ull * npix);
     std::atomic<unsigned long long> next{0};    // generation numbers, unique over the devices
     if (!(st.weight_floor >= 0 && st.weight_floor * 3 < 1)) throw InputError("--weight-floor must be in [0, 1/3) here");
     EnergyChainTotals tot(cfg, st);

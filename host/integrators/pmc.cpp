@@ -180,7 +180,7 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
 
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
-    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
+    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 || st.target_error > 0 ? 0ull : 16ull * npix);
     MutationMixture mix0 = default_mixture(st, scene.camera.width);
     for (auto& k : mix0.kinds) sh.kind_names.push_back(k.name);
     // Every device-generation's film is an unbiased image (docs/pmc.md); they

@@ -82,7 +82,7 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
     size_t npix = (size_t)scene.camera.width * scene.camera.height;
     ChainRunShared sh;
     sh.film.assign(npix * 3, 0.0);
-    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 ? 0ull : 16ull * npix);
+    sh.budget = st.spp > 0 ? (unsigned long long)st.spp * npix : (st.time_limit > 0 || st.target_error > 0 ? 0ull : 16ull * npix);
     MutationMixture mix = default_mixture(st, scene.camera.width);
     for (auto& k : mix.kinds) sh.kind_names.push_back(k.name);
     double boot_sum = 0, boot_n = 0;
@@ -269,13 +269,26 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         cp.seed(seeds, 0);
         cp.set_mixture(mix);
         // MMLT: this device's chains per depth, and their splat weights b_d / n_d (under sh.mu).
-        std::vector<int> chains_at(depths, 0);
-        for (unsigned j : seeds) ++chains_at[j % depths];
+        // Chain i's half is i's parity (the error estimate, chains.cl). Where both halves have chains at a
+        // depth, each half weighs it so that it holds its share of the population of the depth's image
+        // (b_d x share / its chains there), so that either half alone is the same image, whatever the
+        // depth's split; a depth whose chains are all in one half (one chain, or fewer than one expected)
+        // keeps the plain weight there, and the halves differ by it (docs/usage.md).
+        std::vector<int> chains_at(depths, 0), half_at(2 * depths, 0);
+        for (size_t i = 0; i < seeds.size(); ++i) {
+            ++chains_at[seeds[i] % depths];
+            ++half_at[(i & 1) * depths + seeds[i] % depths];
+        }
+        const double share[2] = {(double)((n + 1) / 2) / n, (double)(n / 2) / n};
         auto set_weights = [&] {
             std::vector<double> b = depth_b();
-            std::vector<float> w(depths, 0.0f);
-            for (int d = 0; d < depths; ++d)
-                w[d] = !chains_at[d] ? 0.0f : (float)(expected[d] < 1.0 ? b[d] / expected[d] : b[d] / chains_at[d]);
+            std::vector<float> w(2 * depths, 0.0f);
+            for (int d = 0; d < depths; ++d) {
+                const double plain = !chains_at[d] ? 0.0 : expected[d] < 1.0 ? b[d] / expected[d] : b[d] / chains_at[d];
+                const bool split = half_at[d] > 0 && half_at[depths + d] > 0 && expected[d] >= 1.0;
+                for (int h = 0; h < 2; ++h)
+                    w[h * depths + d] = (float)(split ? b[d] * share[h] / half_at[h * depths + d] : plain);
+            }
             cp.set_depth_weights(w);
         };
         if (mmlt) {

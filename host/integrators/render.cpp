@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -391,8 +392,8 @@ RenderStats render_samples(RenderContext& ctx, Film& film, const SampleIntegrato
         f.scale = sh.done_samples ? 1.0 / (double)sh.done_samples.load() : 0.0;
         return f.image();
     };
-    // The reference-free estimate (half_image_rel_mse): the flushes alternate between two halves;
-    // four flushes at least (two per half) before it is believed. One process only (MPI ranks hold parts).
+    // The reference-free estimate (half_image_rel_mse): stream 0's samples against stream 1's, believed
+    // from four flushes on. One process only (MPI ranks hold parts).
     // The sums are copied under the lock and the estimate computed outside it (the devices take the lock
     // after every pass).
     EstimateWatch watch;
@@ -541,7 +542,9 @@ static RenderStats render_hybrid(RenderContext& ctx, Film& film) {
     RenderStats rs = rb;
     // The parts are independent: their variances add (the estimate of each from its own halves).
     rs.halves = HalfImages();
-    rs.est_rel_mse = summed_half_image_rel_mse(ra.halves, rb.samples > 0 ? rb.halves : HalfImages());
+    // a part that rendered without halves (too short for them) leaves the sum without an estimate
+    const bool unseen = (ra.samples > 0 && ra.halves.full.empty()) || (rb.samples > 0 && rb.halves.full.empty());
+    rs.est_rel_mse = unseen ? -1 : summed_half_image_rel_mse(ra.halves, rb.samples > 0 ? rb.halves : HalfImages());
     rs.seconds = ra.seconds + rb.seconds;
     rs.rays = ra.rays + rb.rays;
     rs.uniform_samples = ra.uniform_samples + rb.uniform_samples;
@@ -589,7 +592,8 @@ std::vector<AutoCandidate> auto_candidates(const Scene& s, double seconds) {
 // without an estimate at the end of its pilot (no light found yet, too few generations) ranks last.
 static RenderStats render_auto(RenderContext& ctx, Film& film) {
     const RenderSettings& st = ctx.settings;
-    if (!(st.time_limit > 0)) throw InputError("--integrator auto needs --time S (its pilots and the winner share it)");
+    if (!(st.time_limit >= kAutoMinSeconds))
+        throw InputError("--integrator auto needs --time of at least 4 s (its pilots and the winner share it)");
     const auto t0 = Clock::now();
     const std::vector<AutoCandidate> cands = auto_candidates(ctx.scene, st.time_limit);
     auto settings_of = [&](const AutoCandidate& c, double seconds) {
@@ -610,6 +614,7 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
     text << "auto: pilots (estimated relMSE x seconds):";
     size_t best = 0;
     double best_cost = INFINITY, pilot_seconds = 0;
+    std::string failed;             // the pilots' errors
     std::vector<float> best_image;  // the best pilot's, for a Ctrl-C before the winner starts
     RenderStats best_stats;
     for (size_t k = 0; k < cands.size() && !interrupt_flag().load(); ++k) {
@@ -617,10 +622,13 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
         RenderContext cc{small, ctx.bvh, s, ctx.devices, ctx.progress};
         Film f(pw, ph, film.filter);
         RenderStats r = render(cc, f);
-        if (!r.error.empty()) {  // a device failed: stop there, with a black image
-            r.error = "auto: the pilot of " + label(cands[k]) + ": " + r.error;
-            film.sum.assign((size_t)film.width * film.height * 3, 0.0);
-            return r;
+        if (!r.error.empty()) {  // this candidate failed on the device (a build, memory): the others go on
+            std::string e = r.error;
+            std::replace(e.begin(), e.end(), '"', '\'');
+            json << (k ? ", " : "") << "{\"integrator\": \"" << label(cands[k]) << "\", \"error\": \"" << e << "\"}";
+            text << " " << label(cands[k]) << " failed (" << r.error << ");";
+            failed += r.error + "; ";
+            continue;
         }
         pilot_seconds += r.seconds;
         const double cost = r.est_rel_mse >= 0 ? r.est_rel_mse * r.seconds : INFINITY;
@@ -630,22 +638,29 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
         if (std::isfinite(cost)) std::snprintf(buf, sizeof buf, " %s %.3g x %.2f s = %.3g;", label(cands[k]).c_str(), r.est_rel_mse, r.seconds, cost);
         else std::snprintf(buf, sizeof buf, " %s no estimate after %.2f s;", label(cands[k]).c_str(), r.seconds);
         text << buf;
-        if (cost < best_cost || k == 0) {
+        if (cost < best_cost || best_image.empty()) {
             best = k;
             best_cost = cost;
             best_image = f.image();
             best_stats = r;
         }
     }
+    if (best_image.empty() && !failed.empty()) {  // every pilot failed
+        RenderStats rs;
+        rs.error = "auto: every candidate failed: " + failed.substr(0, failed.size() - 2);
+        film.sum.assign((size_t)film.width * film.height * 3, 0.0);
+        return rs;
+    }
     const AutoCandidate& w = cands[best];
-    const double left = st.time_limit - since(t0);
+    // at least a tenth of --time for the winner, even if the pilots' program builds took longer
+    const double left = std::max(st.time_limit - since(t0), 0.1 * st.time_limit);
     RenderStats rs;
     const bool run_winner = !interrupt_flag().load();
     if (run_winner) {
-        // at least a tenth of --time for the winner, even if the pilots' program builds took longer
-        const RenderSettings s = settings_of(w, std::max(left, 0.1 * st.time_limit));
+        const RenderSettings s = settings_of(w, left);
         RenderContext cm{ctx.scene, ctx.bvh, s, ctx.devices, ctx.progress};
         cm.saver = ctx.saver;
+        cm.log = ctx.log;  // --log rows are the winner's, from its start
         rs = render(cm, film);
     } else {  // Ctrl-C during the pilots: the best pilot's image so far, each of its pixels over 2x2
         film.sum.assign((size_t)film.width * film.height * 3, 0.0);
@@ -659,12 +674,12 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
         rs = best_stats;
         rs.interrupted = true;
     }
-    json << "], \"chosen\": \"" << label(w) << "\", \"pilot_seconds\": " << pilot_seconds << ", \"seconds_left\": "
-         << std::max(0.0, left) << "}";
+    json << "], \"chosen\": \"" << label(w) << "\", \"pilot_seconds\": " << pilot_seconds << ", \"winner_seconds\": "
+         << (run_winner ? left : 0.0) << "}";
     char buf[160];
     if (run_winner)
-        std::snprintf(buf, sizeof buf, " chosen %s for the remaining %.2f s (pilots at %dx%d)\n", label(w).c_str(),
-                      std::max(left, 0.1 * st.time_limit), pw, ph);
+        std::snprintf(buf, sizeof buf, " chosen %s for the remaining %.2f s (pilots at %dx%d)\n", label(w).c_str(), left,
+                      pw, ph);
     else
         std::snprintf(buf, sizeof buf, " interrupted: the image is %s's pilot at %dx%d, each pixel doubled\n",
                       label(w).c_str(), pw, ph);
@@ -672,7 +687,7 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
     rs.extra_json += (rs.extra_json.empty() ? "" : ",\n") + json.str();
     rs.extra_text = text.str() + rs.extra_text;
     rs.integrator = w.integrator;  // the summary's figures are the winner's; --stats' "auto" has the pilots
-    if (ctx.log) ctx.log->tick(since(t0), rs.samples, [&] { return film.image(); }, true);
+    if (ctx.log && !run_winner) ctx.log->tick(since(t0), rs.samples, [&] { return film.image(); }, true);
     return rs;
 }
 

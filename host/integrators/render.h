@@ -170,6 +170,7 @@ struct AutoCandidate {
     double pilot_seconds = 0;
 };
 std::vector<AutoCandidate> auto_candidates(const Scene& s, double seconds);
+constexpr double kAutoMinSeconds = 4;  // the least --time auto takes: its pilots need about 3 s
 bool scene_has_delta(const Scene& s);
 
 // Renders with settings.integrator; dispatches to the integrators.

@@ -17,9 +17,11 @@
  * a large step is a uniform sample). The max depth + 1 depths are a run-time
  * count, so one program serves every --max-depth: a work-group sums into
  * local arrays the host sizes (nloc = depths), or, where they would not fit
- * the device's local memory (nloc = 0), straight into the global sums. */
+ * the device's local memory (nloc = 0), straight into the global sums.
+ * depth_weight is [half][depth] (ndepths each): the even and the odd chains each
+ * weigh a depth so that their half-image is the same image (pssmlt.cpp). */
 #define CHAIN_EXTRA_PARAMS , const __global float *depth_weight, __global float *depth_f, __global uint *depth_n, \
-    __local float *lf, __local uint *ln, int nloc
+    __local float *lf, __local uint *ln, int nloc, int ndepths
 #else
 #define CHAIN_EXTRA_PARAMS
 #endif
@@ -43,7 +45,7 @@ __kernel void chain_steps(SCENE_PARAMS, const __global MutationParams* params, R
         __global float* my_film = film + FILM_HALF(info, i);  /* this chain's half */
         float sc = scale;
 #ifdef MMLT
-        sc *= depth_weight[st.depth];
+        sc *= depth_weight[st.depth + (i & 1) * ndepths];
 #endif
         for (int k = 0; k < steps; ++k) {
             st.kind = mutate_chain(params, (uint)i, st.iter);
