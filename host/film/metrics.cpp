@@ -34,60 +34,56 @@ ImageError image_error(const std::vector<float>& x, const std::vector<float>& r)
 
 namespace {
 
-// Per channel, the mean of the pixels within `radius` of each pixel (a square, clipped at the border) less
-// their largest: sums and maxima by separable passes.
-std::vector<double> trimmed_local_mean(const std::vector<double>& img, int width, int height, int radius) {
-    const size_t n = img.size();
-    std::vector<double> hs(n), hm(n), out(n);
+// Channel c's plane of the mean of the pixels within `radius` of each pixel (a square, clipped at the border)
+// less their largest: sums and maxima by separable passes. Floats, one channel at a time: the estimate runs
+// once a second beside the render, and in doubles over all three channels it held ~1.8 GB at 4K.
+std::vector<float> trimmed_local_mean(const std::vector<float>& img, int c, int width, int height, int radius) {
+    const size_t n = (size_t)width * height;
+    std::vector<float> hs(n), hm(n), out(n);
     for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x)
-            for (int c = 0; c < 3; ++c) {
-                double s = 0, m = -INFINITY;
-                for (int xx = std::max(0, x - radius); xx <= std::min(width - 1, x + radius); ++xx) {
-                    const double v = img[3 * ((size_t)y * width + xx) + c];
-                    s += v;
-                    m = std::max(m, v);
-                }
-                hs[3 * ((size_t)y * width + x) + c] = s;
-                hm[3 * ((size_t)y * width + x) + c] = m;
+        for (int x = 0; x < width; ++x) {
+            float s = 0, m = -INFINITY;
+            for (int xx = std::max(0, x - radius); xx <= std::min(width - 1, x + radius); ++xx) {
+                const float v = img[3 * ((size_t)y * width + xx) + c];
+                s += v;
+                m = std::max(m, v);
             }
+            hs[(size_t)y * width + x] = s;
+            hm[(size_t)y * width + x] = m;
+        }
     for (int y = 0; y < height; ++y) {
         const int y0 = std::max(0, y - radius), y1 = std::min(height - 1, y + radius);
         for (int x = 0; x < width; ++x) {
             const int k = (y1 - y0 + 1) * (std::min(width - 1, x + radius) - std::max(0, x - radius) + 1);
-            for (int c = 0; c < 3; ++c) {
-                double s = 0, m = -INFINITY;
-                for (int yy = y0; yy <= y1; ++yy) {
-                    const size_t j = 3 * ((size_t)yy * width + x) + c;
-                    s += hs[j];
-                    m = std::max(m, hm[j]);
-                }
-                out[3 * ((size_t)y * width + x) + c] = k > 1 ? (s - m) / (k - 1) : s;
+            float s = 0, m = -INFINITY;
+            for (int yy = y0; yy <= y1; ++yy) {
+                const size_t j = (size_t)yy * width + x;
+                s += hs[j];
+                m = std::max(m, hm[j]);
             }
+            out[(size_t)y * width + x] = k > 1 ? (s - m) / (float)(k - 1) : s;
         }
     }
     return out;
 }
 
-}  // namespace
-
-namespace {
-
 // The estimate from the full image m, its per-channel variance var and two independent half-images a, b
-// (each an estimate of m on its own).
-double estimate_from(const std::vector<double>& m, const std::vector<double>& var, const std::vector<double>& a,
-                     const std::vector<double>& b, int width, int height) {
+// (each an estimate of m on its own), all interleaved RGB.
+double estimate_from(const std::vector<float>& m, const std::vector<float>& var, const std::vector<float>& a,
+                     const std::vector<float>& b, int width, int height) {
     // The reference's stand-in (docs/usage.md has the figures that chose it): the mean of the 9x9 pixels
     // around less their largest, which neither a firefly nor the chains' spatially correlated blotches move
     // much (the 3x3 one made the door's erpt and mlt estimates 0.6x the truth); or, where larger, the
     // smaller of the two halves' own 3x3 means less their largest: a highlight smaller than the window
     // (a caustic's focus, the light seen through glass) that both halves see.
-    const std::vector<double> wide = trimmed_local_mean(m, width, height, 4);
-    const std::vector<double> ta = trimmed_local_mean(a, width, height, 1), tb = trimmed_local_mean(b, width, height, 1);
     double e = 0;
-    for (size_t i = 0; i < m.size(); ++i) {
-        const double r = std::max(wide[i], std::min(ta[i], tb[i]));
-        e += var[i] / (r * r + 0.01);
+    for (int c = 0; c < 3; ++c) {
+        const std::vector<float> wide = trimmed_local_mean(m, c, width, height, 4);
+        const std::vector<float> ta = trimmed_local_mean(a, c, width, height, 1), tb = trimmed_local_mean(b, c, width, height, 1);
+        for (size_t i = 0; i < wide.size(); ++i) {
+            const double r = std::max(wide[i], std::min(ta[i], tb[i]));
+            e += (double)var[3 * i + c] / (r * r + 0.01);
+        }
     }
     const double out = e / (double)m.size();
     return std::isfinite(out) ? out : -1;  // a non-finite pixel: no estimate
@@ -98,17 +94,16 @@ bool usable(const HalfImages& h) {
            h.full.size() == (size_t)h.width * h.height * 3;
 }
 
-// The halves' images (the other half's is (n full - n_half half) / (n - n_half)) and the full mean's
-// per-channel variance, (a - b)^2 n_a n_b / n^2 in expectation for independent halves.
-void split(const HalfImages& h, std::vector<double>& a, std::vector<double>& b, std::vector<double>& var) {
+// The other half's image, (n full - n_half half) / (n - n_half), and the full mean's per-channel variance,
+// (a - b)^2 n_a n_b / n^2 in expectation for independent halves a, b.
+void split(const HalfImages& h, std::vector<float>& b, std::vector<float>& var) {
     const double nb = h.n - h.n_half, w = h.n_half * nb / (h.n * h.n);
-    a.resize(h.full.size());
     b.resize(h.full.size());
     var.resize(h.full.size());
     for (size_t i = 0; i < h.full.size(); ++i) {
-        a[i] = h.half[i];
-        b[i] = (h.n * (double)h.full[i] - h.n_half * a[i]) / nb;
-        var[i] = w * (a[i] - b[i]) * (a[i] - b[i]);
+        const double a = h.half[i], bi = (h.n * (double)h.full[i] - h.n_half * a) / nb;
+        b[i] = (float)bi;
+        var[i] = (float)(w * (a - bi) * (a - bi));
     }
 }
 
@@ -116,9 +111,9 @@ void split(const HalfImages& h, std::vector<double>& a, std::vector<double>& b, 
 
 double half_image_rel_mse(const HalfImages& h) {
     if (!usable(h)) return -1;
-    std::vector<double> m(h.full.begin(), h.full.end()), a, b, var;
-    split(h, a, b, var);
-    return estimate_from(m, var, a, b, h.width, h.height);
+    std::vector<float> b, var;
+    split(h, b, var);
+    return estimate_from(h.full, var, h.half, b, h.width, h.height);
 }
 
 double half_image_rel_mse(const std::vector<float>& full, double n, const std::vector<float>& half, double n_half, int width,
@@ -131,25 +126,25 @@ double summed_half_image_rel_mse(const HalfImages& x, const HalfImages& y) {
     if (!ux && !uy) return -1;
     const HalfImages& any = ux ? x : y;
     const size_t count = any.full.size();
-    std::vector<double> m(count, 0.0), a(count, 0.0), b(count, 0.0), var(count, 0.0);
+    std::vector<float> m(count, 0.0f), a(count, 0.0f), b(count, 0.0f), var(count, 0.0f);
     for (const HalfImages* p : {&x, &y}) {
         if (p->full.size() != count) {
             if (!p->full.empty()) return -1;
             continue;  // no image: nothing to add
         }
-        std::vector<double> pa, pb, pv;
-        if (usable(*p)) {
-            split(*p, pa, pb, pv);
-        } else {  // no halves: its image in both, no variance seen
-            pa.assign(p->full.begin(), p->full.end());
-            pb = pa;
-            pv.assign(count, 0.0);
-        }
+        std::vector<float> pb, pv;
+        const bool halves = usable(*p);
+        if (halves) split(*p, pb, pv);
         for (size_t i = 0; i < count; ++i) {
             m[i] += p->full[i];
-            a[i] += pa[i];
-            b[i] += pb[i];
-            var[i] += pv[i];
+            if (halves) {
+                a[i] += p->half[i];
+                b[i] += pb[i];
+                var[i] += pv[i];
+            } else {  // no halves: its image in both, no variance seen
+                a[i] += p->full[i];
+                b[i] += p->full[i];
+            }
         }
     }
     return estimate_from(m, var, a, b, any.width, any.height);
