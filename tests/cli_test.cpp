@@ -304,11 +304,11 @@ TEST(Cli, TimeLimitStopsAndWrites) {
 // extra...`, sends SIGINT about 2 s into the render, and checks it stops
 // within 10 s, exits 0, says "interrupted" and writes OUT.
 void sigint_render(const std::string& tag, const std::string& scene, const std::string& out_img,
-                   const std::vector<std::string>& extra) {
+                   const std::vector<std::string>& extra, const std::vector<std::string>& stop = {"--spp", "10000000"}) {
     std::string out = mlt_test::tmp_path("cli_sigint_" + tag + ".stdout"), err = mlt_test::tmp_path("cli_sigint_" + tag + ".stderr");
     // Everything the child needs is prepared before fork (no allocation after it).
-    std::vector<std::string> args = {kMlt, "render", scene, "--width", "32", "--height", "32",
-                                     "--spp", "10000000", "-o", out_img, "--quiet"};
+    std::vector<std::string> args = {kMlt, "render", scene, "--width", "32", "--height", "32", "-o", out_img, "--quiet"};
+    args.insert(args.end(), stop.begin(), stop.end());
     args.insert(args.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(&a[0]);
@@ -355,7 +355,7 @@ void sigint_render(const std::string& tag, const std::string& scene, const std::
         exited = wait_for(0.05, &status);
     ASSERT_FALSE(exited) << tag << ": mlt exited before rendering: " << read_all(err);
     exited = wait_for(2.0, &status);
-    ASSERT_FALSE(exited) << tag << ": mlt finished 1e7 spp before the signal (rc " << decode_status(status) << ")";
+    ASSERT_FALSE(exited) << tag << ": mlt finished before the signal (rc " << decode_status(status) << ")";
     ASSERT_EQ(kill(pid, SIGINT), 0);
     auto t1 = Clock::now();
     exited = wait_for(15.0, &status);
@@ -384,15 +384,21 @@ TEST(Cli, SigintStopsAndWritesImage) {
 // emission 1: every pixel 2) stops, writes its image so far, and that image
 // is the furnace value: its mean within 3% (a few hundred samples per pixel
 // at least: pt's mean is within 0.2%, a chain generation cut short leaves
-// the chains' deposits unbiased but noisier).
+// the chains' deposits unbiased but noisier); auto, interrupted in its pilots,
+// writes its best pilot's image.
 TEST(Cli, SigintImageIsTheFurnaceValueForEveryIntegrator) {
     std::string scene = mlt_test::furnace_scene(0.5, 1.0);
-    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt"}) {
+    // auto last: its candidates' programs are warm by then, and it takes --time, not --spp (the signal
+    // lands in its pilots, whose best image so far is written)
+    for (const char* integ : {"pt", "bdpt", "pssmlt", "mmlt", "pmc", "erpt", "mlt", "auto"}) {
+        const bool pilots = std::string(integ) == "auto";
         std::string warm = fresh_output(std::string("cli_sigint_warm_") + integ + ".exr");
-        ASSERT_EQ(run_mlt(std::string("sigint_warm_") + integ, "render " + quote(scene) + " --width 32 --height 32 --spp 1 "
-                          "--integrator " + integ + " -o " + quote(warm) + " --quiet").rc, 0) << integ;
+        if (!pilots)
+            ASSERT_EQ(run_mlt(std::string("sigint_warm_") + integ, "render " + quote(scene) + " --width 32 --height 32 --spp 1 "
+                              "--integrator " + integ + " -o " + quote(warm) + " --quiet").rc, 0) << integ;
         std::string exr = fresh_output(std::string("cli_sigint_") + integ + ".exr");
-        sigint_render(integ, scene, exr, {"--integrator", integ});
+        if (pilots) sigint_render(integ, scene, exr, {"--integrator", integ}, {"--time", "60"});
+        else sigint_render(integ, scene, exr, {"--integrator", integ});
         int w = 0, h = 0;
         std::vector<float> px = mlt::read_image(exr, &w, &h);
         ASSERT_EQ(px.size(), 32u * 32u * 3u) << integ;

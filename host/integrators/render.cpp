@@ -681,8 +681,8 @@ static RenderStats render_auto(RenderContext& ctx, Film& film) {
         std::snprintf(buf, sizeof buf, " chosen %s for the remaining %.2f s (pilots at %dx%d)\n", label(w).c_str(), left,
                       pw, ph);
     else
-        std::snprintf(buf, sizeof buf, " interrupted: the image is %s's pilot at %dx%d, each pixel doubled\n",
-                      label(w).c_str(), pw, ph);
+        std::snprintf(buf, sizeof buf, " interrupted: the image is %s's pilot at %dx%d%s\n", label(w).c_str(), pw, ph,
+                      pw < film.width ? ", each pixel over 2x2" : "");
     text << buf;
     rs.extra_json += (rs.extra_json.empty() ? "" : ",\n") + json.str();
     rs.extra_text = text.str() + rs.extra_text;
