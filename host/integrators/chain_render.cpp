@@ -54,6 +54,21 @@ void ChainRunShared::finish_device(ChainPipeline& cp) {
     longest_run = std::max(longest_run, lr);
 }
 
+HalfImages ChainRunShared::halves(const Film& like,
+                                  const std::function<bool(double& scale, double& n, double& n_half)>& weights) {
+    Film f(like.width, like.height, like.filter), h(like.width, like.height, like.filter);
+    double scale = 0, n = 0, nh = 0;
+    {
+        std::lock_guard<std::mutex> lk(mu);
+        if (!weights(scale, n, nh) || !(nh > 0) || !(n > nh)) return {};
+        f.sum = film;
+        h.sum = half;
+    }
+    f.scale = scale;
+    h.scale = scale * n / nh;
+    return {f.image(), h.image(), n, nh, f.width, f.height};
+}
+
 int whole_passes(long long want, size_t npix) {
     long long p = (long long)npix;
     return (int)std::max<long long>(p, (want + p - 1) / p * p);
@@ -85,6 +100,7 @@ std::string run_on_devices(RenderContext& ctx, ChainRunShared& sh, const std::fu
     sh.tally.clear();
     for (Device* d : ctx.devices) sh.tally.push_back(DeviceTally{d->info().name});
     sh.watch.target = ctx.settings.target_error;
+    if (ctx.peers) sh.watch.halves = nullptr;  // under MPI each rank holds a part: no estimate
     if (ctx.log && sh.watch.halves) ctx.log->set_estimate([&] { return sh.watch.take(); });
     for (size_t d = 0; d < ctx.devices.size(); ++d)
         threads.emplace_back([&, d] {

@@ -52,6 +52,10 @@ struct ChainRunShared {
     double launched(int di, double work, std::chrono::steady_clock::time_point start);
     // At a device's end: adds its rays and its longest rejection run.
     void finish_device(ChainPipeline& cp);
+    // The estimate's halves from `film` and `half` (for watch.halves): under mu, `weights` gives the full
+    // image's scale and the weights of all the work and of the half's (false: no estimate yet); the half's
+    // image is scaled by scale x n / n_half, and both images are made outside the lock.
+    HalfImages halves(const Film& like, const std::function<bool(double& scale, double& n, double& n_half)>& weights);
     // The common part of the integrators' RenderStats.
     RenderStats stats(const std::string& integrator, const std::string& error) const;
 };

@@ -331,20 +331,13 @@ RenderStats render_energy_chains(RenderContext& ctx, Film& film, const EnergyCha
     // image: fresh seeds, chains that end with it), from one generation in each.
     sh.half.assign(npix * 3, 0.0);
     double half_generations = 0;
-    sh.watch.halves = [&]() -> HalfImages {
-        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
-        double n = 0, nh = 0;
-        {
-            std::lock_guard<std::mutex> lk(sh.mu);
+    sh.watch.halves = [&] {
+        return sh.halves(film, [&](double& scale, double& n, double& nh) {
             n = tot.generations;
             nh = half_generations;
-            if (ctx.peers || n < 2 || !(nh > 0) || !(n > nh)) return {};
-            f.sum = sh.film;
-            h.sum = sh.half;
-        }
-        f.scale = 1.0 / n;
-        h.scale = 1.0 / nh;
-        return {f.image(), h.image(), n, nh, f.width, f.height};
+            scale = n > 0 ? 1.0 / n : 0.0;
+            return n >= 2;
+        });
     };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {

@@ -202,20 +202,13 @@ RenderStats render_pmc(RenderContext& ctx, Film& film) {
     sh.half.assign(npix * 3, 0.0);
     double half_weight = 0;
     long long ended = 0;
-    sh.watch.halves = [&]() -> HalfImages {
-        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
-        double n = 0, nh = 0;
-        {
-            std::lock_guard<std::mutex> lk(sh.mu);
+    sh.watch.halves = [&] {
+        return sh.halves(film, [&](double& scale, double& n, double& nh) {
             n = weight_sum;
             nh = half_weight;
-            if (ctx.peers || ended < 2 || !(nh > 0) || !(n > nh)) return {};
-            f.sum = sh.film;
-            h.sum = sh.half;
-        }
-        f.scale = 1.0 / n;
-        h.scale = 1.0 / nh;
-        return {f.image(), h.image(), n, nh, f.width, f.height};
+            scale = n > 0 ? 1.0 / n : 0.0;
+            return ended >= 2;
+        });
     };
     std::vector<std::vector<double>> weight_history;  // device 0's
     std::vector<long long> chains_history;

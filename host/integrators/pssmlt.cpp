@@ -105,28 +105,25 @@ RenderStats render_pssmlt(RenderContext& ctx, Film& film) {
         double large_n = sh.kinds.empty() ? 0 : sh.kinds[KIND_LARGE].proposed;
         return (boot_sum + large_f) / std::max(1.0, boot_n + large_n);
     };
+    auto image_scale = [&] {
+        if (mmlt) return chain_steps > 0 ? (double)npix / chain_steps : 0.0;
+        return sh.mutations ? (double)npix * current_b() / (double)sh.mutations : 0.0;
+    };
     auto image_of = [&](Film& f) {
         f.sum = sh.film;
-        if (mmlt) f.scale = chain_steps > 0 ? (double)npix / chain_steps : 0.0;
-        else f.scale = sh.mutations ? (double)npix * current_b() / (double)sh.mutations : 0.0;
+        f.scale = image_scale();
     };
     const int ndev = (int)ctx.devices.size();
     // The reference-free estimate: the even chains against the odd (independent chains, each of the whole
     // render); believed from four mutations per chain on.
     sh.half.assign(npix * 3, 0.0);
-    sh.watch.halves = [&]() -> HalfImages {
-        Film f(film.width, film.height, film.filter), h(film.width, film.height, film.filter);
-        double n = 0, nh = 0;
-        {
-            std::lock_guard<std::mutex> lk(sh.mu);
+    sh.watch.halves = [&] {
+        return sh.halves(film, [&](double& scale, double& n, double& nh) {
+            scale = image_scale();
             n = sh.population;
             nh = sh.half_population;
-            if (ctx.peers || !(nh > 0) || !(n > nh) || sh.mutations < 4ull * (unsigned long long)n) return {};
-            image_of(f);
-            h.sum = sh.half;
-            h.scale = f.scale * n / nh;
-        }
-        return {f.image(), h.image(), n, nh, f.width, f.height};
+            return sh.mutations >= 4ull * (unsigned long long)sh.population;
+        });
     };
 
     std::string err = run_on_devices(ctx, sh, [&](int di, Device& dev) {
